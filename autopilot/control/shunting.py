@@ -1,0 +1,37 @@
+"""Grossberg shunting model, eqs. (14)-(16).
+
+    dV/dt = -A V + (B - V) f(e) - (D + V) g(e),   f(e) = max(e, 0), g(e) = max(-e, 0)
+
+For any input V stays in [-D, B]. Discretisation over one control period T with e held (ZOH):
+see ``ShuntDisc`` in params.py. EXACT is the default: it is the true solution of (14) for a
+held input and keeps V in [-D, B] for any T; EULER is kept for comparison.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .params import ShuntDisc
+
+
+def shunting_rate(v: float, e: float, a: float, b: float, d: float) -> float:
+    """eq. (14): dV/dt."""
+    f = e if e > 0.0 else 0.0  # (15)
+    g = -e if e < 0.0 else 0.0
+    return -a * v + (b - v) * f - (d + v) * g
+
+
+def shunting_step(
+    v: float, e: float, a: float, b: float, d: float, dt_s: float, method: ShuntDisc
+) -> float:
+    """Advance V by dt_s with e held constant."""
+    f = e if e > 0.0 else 0.0
+    g = -e if e < 0.0 else 0.0
+    if method == ShuntDisc.EXACT:
+        rate = a + f + g  # total decay rate, >= 0
+        if rate <= 0.0:
+            return v  # A = 0 and e = 0: dV/dt = 0
+        v_inf = (b * f - d * g) / rate  # in [-D, B]
+        return v_inf + (v - v_inf) * math.exp(-rate * dt_s)
+    nxt = v + dt_s * (-a * v + (b - v) * f - (d + v) * g)
+    return min(max(nxt, -d), b)

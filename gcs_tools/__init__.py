@@ -1,0 +1,1 @@
+"""Ground-station tools (CLI monitor, params, log reports)."""

@@ -1,0 +1,81 @@
+"""Run metrics (the metrics.json schema shared with ``usv-gcs report``).
+
+Distance and angle are those of the follower's control point P seen from the leader, the angle
+relative to the leader's heading. settle = first time after which |l - l_d| < 0.5 m (angle:
+< 0.05 rad) holds to the end (None if never); RMS over the last 20 s; tv = total variation of the
+command sequence; peaks are absolute values.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from autopilot.control.geometry import wrap_pi
+
+SETTLE_DIST_M = 0.5
+SETTLE_ANGLE_RAD = 0.05
+RMS_WINDOW_S = 20.0
+
+
+def settle_time(t: np.ndarray, err_abs: np.ndarray, tol: float) -> float | None:
+    """First time after which err_abs < tol holds to the end; None if it never does."""
+    if len(t) == 0 or not err_abs[-1] < tol:
+        return None
+    bad = np.nonzero(~(err_abs < tol))[0]
+    return float(t[0]) if len(bad) == 0 else float(t[bad[-1] + 1])
+
+
+def _f(x) -> float | None:
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def vessel_metrics(t, dist_m, angle_rad, dist_d_m, angle_d_rad, state, tau) -> dict:
+    e_l = np.abs(dist_m - dist_d_m)
+    e_a = np.abs(np.array([wrap_pi(a - angle_d_rad) for a in angle_rad]))
+    window = t >= (t[-1] - RMS_WINDOW_S) if len(t) else np.zeros(0, bool)
+    return {
+        "peak_u": _f(np.max(np.abs(state[:, 3]))),
+        "peak_v": _f(np.max(np.abs(state[:, 4]))),
+        "peak_r": _f(np.max(np.abs(state[:, 5]))),
+        "peak_tau_u": _f(np.max(np.abs(tau[:, 0]))),
+        "peak_tau_r": _f(np.max(np.abs(tau[:, 1]))),
+        "settle_distance_s": settle_time(t, e_l, SETTLE_DIST_M),
+        "settle_angle_s": settle_time(t, e_a, SETTLE_ANGLE_RAD),
+        "rms_distance_m": _f(np.sqrt(np.mean(e_l[window] ** 2))),
+        "rms_angle_rad": _f(np.sqrt(np.mean(e_a[window] ** 2))),
+        "tv_tau_u": _f(np.sum(np.abs(np.diff(tau[:, 0])))),
+        "tv_tau_r": _f(np.sum(np.abs(np.diff(tau[:, 1])))),
+    }
+
+
+def run_metrics(res, scn, controller_label: str) -> dict:
+    out = {
+        "scenario": res.scenario,
+        "controller": controller_label,
+        "stable": bool(res.stable),
+        "control_rate_hz": scn.control_rate_hz,
+        "vessels": {},
+    }
+    if not res.stable:
+        out["failure"] = res.failure
+        out["failure_time_s"] = res.failure_time_s
+    if len(res.t_s) < 2:
+        return out
+    for i, fs in enumerate(scn.followers):
+        out["vessels"][str(fs.vessel_id)] = vessel_metrics(
+            res.t_s, res.status["dist_m"][:, i], res.status["angle_rad"][:, i],
+            fs.geometry.dist_m, fs.geometry.angle_rad, res.state[:, i, :], res.tau[:, i, :],
+        )
+    return out
+
+
+def controller_label(params) -> str:
+    from autopilot.control import DynamicLaw, VirtualLaw, YawMode
+
+    v = "bioinspired" if params.virtual == VirtualLaw.BIOINSPIRED else "backstepping"
+    d = "smc" if params.dynamic == DynamicLaw.SMC else "backstepping"
+    y = "" if params.yaw_mode == YawMode.PRINTED else "+cp_rate"
+    return f"{v}+{d}{y}"

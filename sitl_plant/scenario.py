@@ -1,0 +1,275 @@
+"""Scenario files: TOML in which every number is explicit.
+
+A scenario names the hull, the leader's path and speed, each follower's initial state and slot,
+every controller parameter, the disturbance, the physics step, the control rate and the duration.
+Nothing has a hidden default: a missing key is an error that names it, so is an unknown one.
+
+``[presets.<name>]`` tables hold overrides (same layout as the file) applied on request, e.g.
+``--preset practical``. ``--set key=value`` overrides any field afterwards; followers are
+addressed by id: ``--set followers.2.x_m=3``.
+
+The paper's scenarios ship in ``sitl_plant/scenarios/`` and are resolvable by name.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from autopilot.control.geometry import Geometry, VesselState
+from autopilot.control.params import PARAM_TABLE, ControllerParams, ParamError
+
+from .disturbance import NoLoads, PaperDisturbance
+from .hull import HULL_PRESETS, HullParams
+from .paths import Circle, StraightLine, Waypoints
+
+
+class ScenarioError(ValueError):
+    """A scenario file or override is malformed; the message names the field."""
+
+
+# Required keys and their kinds, per section. "num" = finite int/float.
+_SCHEMA: dict[str, dict[str, str]] = {
+    "": {"name": "str", "description": "str", "duration_s": "num"},
+    "vessel": {"preset": "str"},
+    "physics": {"step_s": "num"},
+    "control": {"rate_hz": "num"},
+    "disturbance": {"model": "str", "amplitude_n": "num"},
+    "leader": {"id": "int", "path": "str", "x_m": "num", "y_m": "num", "psi_rad": "num", "speed_ms": "num"},
+}
+_LEADER_PATH_KEYS = {"line": set(), "circle": {"radius_m", "turn"}, "waypoints": {"points", "turn_radius_m"}}
+_FOLLOWER_KEYS = {"id": "int", "x_m": "num", "y_m": "num", "psi_rad": "num", "u_ms": "num", "v_ms": "num",
+                  "r_rads": "num", "dist_m": "num", "angle_rad": "num"}
+
+
+@dataclass(frozen=True)
+class FollowerSpec:
+    vessel_id: int
+    initial: VesselState
+    geometry: Geometry
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    description: str
+    duration_s: float
+    hull_preset: str
+    hull: HullParams
+    physics_step_s: float
+    control_rate_hz: float
+    disturbance_model: str
+    disturbance_amplitude_n: float
+    leader_id: int
+    leader_path: Any  # StraightLine | Circle | Waypoints
+    followers: tuple[FollowerSpec, ...]
+    controller: ControllerParams
+    raw: dict  # the fully resolved document (for logs and reports)
+
+    @property
+    def control_period_s(self) -> float:
+        return 1.0 / self.control_rate_hz
+
+    @property
+    def physics_per_tick(self) -> int:
+        return int(round(self.control_period_s / self.physics_step_s))
+
+    def loads(self):
+        if self.disturbance_model == "paper":
+            return PaperDisturbance(self.disturbance_amplitude_n)
+        return NoLoads()
+
+
+def builtin_names() -> list[str]:
+    folder = resources.files("sitl_plant") / "scenarios"
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def load_document(name_or_path: str | Path) -> dict:
+    """Read a scenario TOML by built-in name or file path."""
+    p = Path(name_or_path)
+    if p.suffix == ".toml" or p.exists():
+        if not p.is_file():
+            raise ScenarioError(f"scenario file not found: {p}")
+        text = p.read_text()
+    else:
+        res = resources.files("sitl_plant") / "scenarios" / f"{name_or_path}.toml"
+        if not res.is_file():
+            raise ScenarioError(f"unknown scenario {name_or_path!r}; built-in: {', '.join(builtin_names())}")
+        text = res.read_text()
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{name_or_path}: TOML syntax error: {exc}") from None
+
+
+def _merge(base: dict, over: dict, where: str = "") -> None:
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(base.get(k), dict):
+            _merge(base[k], v, f"{where}{k}.")
+        else:
+            base[k] = copy.deepcopy(v)
+
+
+def _parse_value(text: str) -> Any:
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text  # bare word, e.g. controller.virtual=backstepping
+
+
+def apply_set(doc: dict, assignment: str) -> None:
+    """Apply one ``key=value`` override in place. Keys must already exist."""
+    if "=" not in assignment:
+        raise ScenarioError(f"--set expects key=value, got {assignment!r}")
+    key, text = assignment.split("=", 1)
+    parts = key.strip().split(".")
+    value = _parse_value(text.strip())
+    node: Any = doc
+    for i, part in enumerate(parts[:-1]):
+        if part == "followers" and isinstance(node.get("followers"), list) and i + 1 < len(parts):
+            node = node["followers"]
+            continue
+        if isinstance(node, list):  # followers addressed by id
+            match = [f for f in node if str(f.get("id")) == part]
+            if not match:
+                raise ScenarioError(f"--set {key}: no follower with id {part}")
+            node = match[0]
+            continue
+        if part not in node or not isinstance(node[part], dict):
+            raise ScenarioError(f"--set {key}: unknown section {'.'.join(parts[: i + 1])!r}")
+        node = node[part]
+    last = parts[-1]
+    if isinstance(node, dict) and last not in node:
+        raise ScenarioError(f"--set {key}: unknown field {last!r}")
+    node[last] = value
+
+
+def resolve(name_or_path: str | Path, preset: str | None = None, sets: list[str] | tuple = ()) -> Scenario:
+    doc = load_document(name_or_path)
+    presets = doc.pop("presets", {})
+    if preset is not None:
+        if preset not in presets:
+            raise ScenarioError(f"scenario has no preset {preset!r}; it has: {', '.join(sorted(presets)) or 'none'}")
+        _merge(doc, presets[preset])
+        doc["preset"] = preset
+    for s in sets:
+        apply_set(doc, s)
+    return build(doc)
+
+
+def _check(section: dict, schema: dict[str, str], where: str, extra: set[str] = frozenset()) -> None:
+    missing = [k for k in schema if k not in section]
+    if missing:
+        raise ScenarioError(f"{where}: missing field(s) {', '.join(missing)}")
+    unknown = [k for k in section if k not in schema and k not in extra and not isinstance(section[k], dict)]
+    if unknown:
+        raise ScenarioError(f"{where}: unknown field(s) {', '.join(unknown)}")
+    for k, kind in schema.items():
+        v = section[k]
+        if kind == "str" and not isinstance(v, str):
+            raise ScenarioError(f"{where}.{k}: expected a string, got {v!r}")
+        if kind in ("num", "int"):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ScenarioError(f"{where}.{k}: expected a finite number, got {v!r}")
+            if kind == "int" and not float(v).is_integer():
+                raise ScenarioError(f"{where}.{k}: expected an integer, got {v!r}")
+
+
+def build(doc: dict) -> Scenario:
+    raw = copy.deepcopy(doc)
+    top = {k: v for k, v in doc.items() if not isinstance(v, (dict, list))}
+    _check(top, _SCHEMA[""], "scenario", extra={"preset"})
+    for section in ("vessel", "physics", "control", "disturbance", "leader"):
+        if not isinstance(doc.get(section), dict):
+            raise ScenarioError(f"scenario: missing section [{section}]")
+    for section in ("vessel", "physics", "control", "disturbance"):
+        _check(doc[section], _SCHEMA[section], section)
+    lead = doc["leader"]
+    path_kind = lead.get("path")
+    if path_kind not in _LEADER_PATH_KEYS:
+        raise ScenarioError(f"leader.path: {path_kind!r} is not one of {', '.join(_LEADER_PATH_KEYS)}")
+    _check(lead, _SCHEMA["leader"] | {k: "any" for k in _LEADER_PATH_KEYS[path_kind]}, "leader")
+
+    if doc["duration_s"] <= 0:
+        raise ScenarioError("duration_s: must be > 0")
+    hp = doc["vessel"]["preset"]
+    if hp not in HULL_PRESETS:
+        raise ScenarioError(f"vessel.preset: {hp!r} is not one of {', '.join(HULL_PRESETS)}")
+    step = float(doc["physics"]["step_s"])
+    rate = float(doc["control"]["rate_hz"])
+    if not (0 < step <= 0.1):
+        raise ScenarioError(f"physics.step_s: {step} outside (0, 0.1] s")
+    if not (0 < rate <= 10000):
+        raise ScenarioError(f"control.rate_hz: {rate} outside (0, 10000] Hz")
+    n = (1.0 / rate) / step
+    if abs(n - round(n)) > 1e-6 or round(n) < 1:
+        raise ScenarioError(
+            f"control.rate_hz: the control period 1/{rate:g} s must be a whole multiple of physics.step_s = {step:g} s"
+        )
+    model = doc["disturbance"]["model"]
+    if model not in ("paper", "none"):
+        raise ScenarioError(f"disturbance.model: {model!r} is not one of paper, none")
+
+    speed = float(lead["speed_ms"])
+    if speed < 0:
+        raise ScenarioError("leader.speed_ms: must be >= 0")
+    if path_kind == "line":
+        path = StraightLine(float(lead["x_m"]), float(lead["y_m"]), float(lead["psi_rad"]), speed)
+    elif path_kind == "circle":
+        if not (isinstance(lead["radius_m"], (int, float)) and lead["radius_m"] > 0):
+            raise ScenarioError("leader.radius_m: must be > 0")
+        if lead["turn"] not in (1, -1):
+            raise ScenarioError("leader.turn: must be +1 (starboard) or -1 (port)")
+        path = Circle(float(lead["x_m"]), float(lead["y_m"]), float(lead["psi_rad"]), speed,
+                      float(lead["radius_m"]), int(lead["turn"]))
+    else:
+        try:
+            path = Waypoints(tuple(tuple(p) for p in lead["points"]), speed, float(lead["turn_radius_m"]))
+        except (TypeError, ValueError) as exc:
+            raise ScenarioError(f"leader.points: {exc}") from None
+        if speed <= 0:
+            raise ScenarioError("leader.speed_ms: must be > 0 for waypoints")
+
+    fl = doc.get("followers")
+    if not isinstance(fl, list) or not fl:
+        raise ScenarioError("scenario: needs at least one [[followers]] entry")
+    followers = []
+    ids = {int(lead["id"])}
+    for i, f in enumerate(fl):
+        _check(f, _FOLLOWER_KEYS, f"followers[{i}]")
+        fid = int(f["id"])
+        if fid in ids:
+            raise ScenarioError(f"followers[{i}].id: {fid} is used twice")
+        ids.add(fid)
+        if f["dist_m"] < 0:
+            raise ScenarioError(f"followers[{i}].dist_m: must be >= 0")
+        followers.append(FollowerSpec(
+            fid,
+            VesselState(float(f["x_m"]), float(f["y_m"]), float(f["psi_rad"]),
+                        float(f["u_ms"]), float(f["v_ms"]), float(f["r_rads"])),
+            Geometry(float(f["dist_m"]), float(f["angle_rad"])),
+        ))
+
+    ctrl = doc.get("controller")
+    if not isinstance(ctrl, dict):
+        raise ScenarioError("scenario: missing section [controller]")
+    missing = [p.key for p in PARAM_TABLE if p.key not in ctrl]
+    if missing:
+        raise ScenarioError(f"controller: every parameter must be explicit; missing {', '.join(missing)}")
+    try:
+        params = ControllerParams.from_mapping(ctrl)
+    except ParamError as exc:
+        raise ScenarioError(f"controller: {exc}") from None
+
+    return Scenario(
+        name=str(doc["name"]), description=str(doc["description"]), duration_s=float(doc["duration_s"]),
+        hull_preset=hp, hull=HULL_PRESETS[hp], physics_step_s=step, control_rate_hz=rate,
+        disturbance_model=model, disturbance_amplitude_n=float(doc["disturbance"]["amplitude_n"]),
+        leader_id=int(lead["id"]), leader_path=path, followers=tuple(followers), controller=params, raw=raw,
+    )

@@ -1,0 +1,128 @@
+"""In-process simulation: the plant at its physics step, each follower's controller at its
+control rate with the command held between ticks (zero-order hold).
+
+These are the same objects the processes will run: ``FormationController`` per follower,
+``hull_rhs`` + ``rk4_step`` for all hulls at once, the scenario's loads and leader path.
+
+Time line of one control tick k (t_k = k T):
+  1. every controller reads its own hull state and the leader state at t_k, returns a command;
+  2. the plant integrates [t_k, t_k + T] in ``physics_per_tick`` RK4 steps with that command held;
+  3. the tick is recorded (state at t_k, command computed at t_k, loads at t_k).
+A run stops early, as unstable, when a state becomes non-finite or leaves sane bounds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from autopilot.control import Disturbance, FormationController, VesselState
+from autopilot.control.controller import ControllerStatus
+
+from .hull import hull_rhs, rk4_step
+from .scenario import Scenario
+
+# Sane bounds for a ~120 t hull; beyond them the run is declared unstable.
+MAX_SPEED_MS = 50.0
+MAX_YAW_RATE_RADS = 5.0
+MAX_RANGE_M = 2000.0
+
+STATUS_FIELDS = ControllerStatus.field_names()
+
+
+@dataclass
+class SimResult:
+    scenario: str
+    t_s: np.ndarray  # (K,)
+    leader: np.ndarray  # (K, 6)
+    follower_ids: list[int]
+    state: np.ndarray  # (K, N, 6)
+    tau: np.ndarray  # (K, N, 2) commanded (after limits)
+    loads: np.ndarray  # (K, N, 3)
+    status: dict[str, np.ndarray]  # field -> (K, N)
+    stable: bool
+    failure: str | None = None
+    failure_time_s: float | None = None
+    meta: dict = field(default_factory=dict)
+
+    def save_npz(self, path) -> None:
+        np.savez_compressed(
+            path, t_s=self.t_s, leader=self.leader, follower_ids=np.array(self.follower_ids),
+            state=self.state, tau=self.tau, loads=self.loads,
+            **{f"status_{k}": v for k, v in self.status.items()},
+        )
+
+
+def simulate(scn: Scenario, progress=None) -> SimResult:
+    n = len(scn.followers)
+    hull = scn.hull
+    loads = scn.loads()
+    ctrls = [FormationController(scn.controller) for _ in scn.followers]
+    geoms = [f.geometry for f in scn.followers]
+    x = np.array([f.initial.as_tuple() for f in scn.followers], dtype=float)
+    h = scn.physics_step_s
+    m = scn.physics_per_tick
+    period = scn.control_period_s
+    ticks = int(math.floor(scn.duration_s / period + 1e-9)) + 1
+
+    t_rec = np.full(ticks, np.nan)
+    lead_rec = np.full((ticks, 6), np.nan)
+    x_rec = np.full((ticks, n, 6), np.nan)
+    tau_rec = np.full((ticks, n, 2), np.nan)
+    w_rec = np.full((ticks, n, 3), np.nan)
+    st_rec = {k: np.full((ticks, n), np.nan) for k in STATUS_FIELDS}
+    tau = np.zeros((n, 2))
+
+    def f(t, xs):
+        return hull_rhs(xs, tau, loads(t, xs), hull)
+
+    stable, failure, t_fail = True, None, None
+    k_end = ticks
+    for k in range(ticks):
+        t = k * period
+        lead = scn.leader_path.state(t)
+        leader = VesselState(*lead)
+        w = loads(t, x)
+        bad = _check_state(x)
+        if bad:
+            stable, failure, t_fail, k_end = False, bad, t, k
+            break
+        for i, c in enumerate(ctrls):
+            own = VesselState(*map(float, x[i]))
+            dist = Disturbance(float(w[i, 0]), float(w[i, 1]), float(w[i, 2]))
+            cmd, st = c.update(period, own, leader, geoms[i], dist)
+            tau[i, 0], tau[i, 1] = cmd.tau_u_n, cmd.tau_r_nm
+            for name in STATUS_FIELDS:
+                st_rec[name][k, i] = getattr(st, name)
+        t_rec[k] = t
+        lead_rec[k] = lead
+        x_rec[k] = x
+        tau_rec[k] = tau
+        w_rec[k] = w
+        if k == ticks - 1:
+            break
+        for j in range(m):
+            x = rk4_step(f, t + j * h, x, h)
+        if progress is not None and k % 500 == 0:
+            progress(k / ticks)
+    sl = slice(0, k_end if not stable else ticks)
+    return SimResult(
+        scenario=scn.name, t_s=t_rec[sl], leader=lead_rec[sl], follower_ids=[fs.vessel_id for fs in scn.followers],
+        state=x_rec[sl], tau=tau_rec[sl], loads=w_rec[sl], status={k: v[sl] for k, v in st_rec.items()},
+        stable=stable, failure=failure, failure_time_s=t_fail,
+        meta={"control_rate_hz": scn.control_rate_hz, "physics_step_s": h, "duration_s": scn.duration_s},
+    )
+
+
+def _check_state(x: np.ndarray) -> str | None:
+    if not np.all(np.isfinite(x)):
+        return "non-finite state"
+    if np.any(np.abs(x[:, 3:5]) > MAX_SPEED_MS):
+        return f"speed beyond {MAX_SPEED_MS} m/s"
+    if np.any(np.abs(x[:, 5]) > MAX_YAW_RATE_RADS):
+        return f"yaw rate beyond {MAX_YAW_RATE_RADS} rad/s"
+    if np.any(np.abs(x[:, :2]) > MAX_RANGE_M):
+        return f"position beyond {MAX_RANGE_M} m"
+    return None
