@@ -1,0 +1,92 @@
+"""Paper-style figures (cf. Figs. 2-9): trajectories, distance/angle errors, velocities, and
+forces/torques. Needs the ``sim`` extra (matplotlib); headless (Agg)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def write_figures(res, scn, out_dir: Path, title: str = "") -> list[Path]:
+    """Write the four PNGs of one run; returns their paths."""
+    from autopilot.control.geometry import wrap_pi
+
+    plt = _plt()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    t = res.t_s
+    ids = res.follower_ids
+    paths = []
+    head = f"{scn.name} — {title}" if title else scn.name
+
+    fig, ax = plt.subplots(figsize=(6.5, 6))
+    ax.plot(res.leader[:, 1], res.leader[:, 0], "k--", lw=1.2, label=f"leader {scn.leader_id}")
+    for i, vid in enumerate(ids):
+        ax.plot(res.state[:, i, 1], res.state[:, i, 0], lw=1.2, label=f"usv{vid}")
+        ax.plot(res.state[0, i, 1], res.state[0, i, 0], "o", ms=4, color=ax.lines[-1].get_color())
+    ax.set_xlabel("East (m)")
+    ax.set_ylabel("North (m)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title(f"{head}\ntrajectories (NED)", fontsize=9)
+    paths.append(_save(fig, out_dir / "trajectories.png", plt))
+
+    fig, axs = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+    for i, vid in enumerate(ids):
+        g = scn.followers[i].geometry
+        axs[0].plot(t, res.status["dist_m"][:, i] - g.dist_m, lw=1, label=f"usv{vid}")
+        ang = np.array([wrap_pi(a - g.angle_rad) for a in res.status["angle_rad"][:, i]])
+        axs[1].plot(t, ang, lw=1, label=f"usv{vid}")
+    axs[0].set_ylabel("l − l_d (m)")
+    axs[1].set_ylabel("φ − φ_d (rad)")
+    axs[1].set_xlabel("time (s)")
+    for a in axs:
+        a.grid(alpha=0.3)
+        a.legend(fontsize=8)
+    axs[0].set_title(f"{head}\ndistance and angle errors of the control point", fontsize=9)
+    paths.append(_save(fig, out_dir / "errors.png", plt))
+
+    fig, axs = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
+    for i, vid in enumerate(ids):
+        for j, (col, lab) in enumerate(((3, "u (m/s)"), (4, "v (m/s)"), (5, "r (rad/s)"))):
+            axs[j].plot(t, res.state[:, i, col], lw=1, label=f"usv{vid}")
+            axs[j].set_ylabel(lab)
+    axs[0].plot(t, res.leader[:, 3], "k--", lw=1, label="leader")
+    axs[-1].set_xlabel("time (s)")
+    for a in axs:
+        a.grid(alpha=0.3)
+        a.legend(fontsize=8)
+    axs[0].set_title(f"{head}\nvelocities", fontsize=9)
+    paths.append(_save(fig, out_dir / "velocities.png", plt))
+
+    fig, axs = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+    for i, vid in enumerate(ids):
+        axs[0].plot(t, res.tau[:, i, 0], lw=0.8, label=f"usv{vid}")
+        axs[1].plot(t, res.tau[:, i, 1], lw=0.8, label=f"usv{vid}")
+    axs[0].set_ylabel("τu (N)")
+    axs[1].set_ylabel("τr (N·m)")
+    axs[1].set_xlabel("time (s)")
+    for a in axs:
+        a.grid(alpha=0.3)
+        a.legend(fontsize=8)
+    axs[0].set_title(f"{head}\nsurge thrust and yaw moment", fontsize=9)
+    paths.append(_save(fig, out_dir / "forces.png", plt))
+    return paths
+
+
+def _save(fig, path: Path, plt) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

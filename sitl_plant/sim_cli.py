@@ -1,0 +1,107 @@
+"""``usv-sim``: in-process simulation of formation scenarios.
+
+    usv-sim run SCENARIO [--preset paper|practical] [--set key=value ...] --out DIR
+    usv-sim reproduce --out DIR [--jobs N] [--quick]
+    usv-sim list                 built-in scenarios and their presets
+    usv-sim params               the controller parameter table (markdown)
+
+Exit codes: 0 success (run: stable), 2 bad input (scenario, preset, override), 3 run unstable.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from .scenario import ScenarioError, builtin_names, load_document
+
+
+def _progress_printer(label: str):
+    tty = sys.stderr.isatty()
+    state = {"last": -1}
+
+    def show(frac: float) -> None:
+        pct = int(frac * 100)
+        if tty:
+            bar = "#" * (pct // 4)
+            sys.stderr.write(f"\r{label} [{bar:<25}] {pct:3d}%")
+            sys.stderr.flush()
+        elif pct // 25 != state["last"]:
+            state["last"] = pct // 25
+            sys.stderr.write(f"{label}: {pct}%\n")
+
+    return show
+
+
+def cmd_run(args) -> int:
+    from .runner import Job, default_preset, run_job
+
+    preset = args.preset if args.preset is not None else default_preset(args.scenario)
+    job = Job(args.scenario, preset, tuple(args.set), args.out, figures=not args.no_figures)
+    metrics = run_job(job, progress=_progress_printer(f"{args.scenario}"))
+    if sys.stderr.isatty():
+        sys.stderr.write("\n")
+    summary = {k: v for k, v in metrics.items() if k not in ("overrides", "tag")}
+    print(json.dumps(summary, indent=2))
+    print(f"wrote {args.out}/metrics.json, timeseries.npz, scenario.json"
+          + ("" if args.no_figures else ", trajectories/errors/velocities/forces.png"), file=sys.stderr)
+    return 0 if metrics["stable"] else 3
+
+
+def cmd_reproduce(args) -> int:
+    from .reproduce import reproduce
+
+    return reproduce(args.out, jobs=args.jobs, quick=args.quick)
+
+
+def cmd_list(args) -> int:
+    for name in builtin_names():
+        doc = load_document(name)
+        presets = ", ".join(sorted(doc.get("presets", {}))) or "-"
+        print(f"{name:16s} presets: {presets:22s} {doc.get('description', '')}")
+    return 0
+
+
+def cmd_params(args) -> int:
+    from autopilot.control.params import markdown_table
+
+    print(markdown_table())
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="usv-sim", description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("run", help="simulate one scenario")
+    r.add_argument("scenario", help="built-in name (paper-line, paper-circle) or a TOML file")
+    r.add_argument("--preset", default=None, help="preset table of the scenario (default: paper, when present)")
+    r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override any field, e.g. control.rate_hz=50, controller.virtual=backstepping, followers.2.x_m=3")
+    r.add_argument("--out", required=True, help="output directory")
+    r.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    r.set_defaults(fn=cmd_run)
+    p = sub.add_parser("reproduce", help="the paper's scenarios x controllers, sweeps, batch -> REPORT.md")
+    p.add_argument("--out", required=True)
+    p.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
+    p.add_argument("--quick", action="store_true", help="shorter runs and fewer sweep points (smoke test)")
+    p.set_defaults(fn=cmd_reproduce)
+    sub.add_parser("list", help="built-in scenarios").set_defaults(fn=cmd_list)
+    sub.add_parser("params", help="controller parameter table").set_defaults(fn=cmd_params)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.fn(args)
+    except ScenarioError as exc:
+        print(f"usv-sim: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("\nusv-sim: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
