@@ -1,0 +1,287 @@
+"""REPORT.md writer for ``usv-sim reproduce`` (pure formatting of the runs' metrics)."""
+
+from __future__ import annotations
+
+import datetime as _dt
+from pathlib import Path
+
+from .scenario import resolve
+
+RMS_OK_M = 0.5
+
+
+def _worst(m: dict, key: str, fn=max):
+    vals = [v.get(key) for v in m.get("vessels", {}).values()]
+    if not vals:
+        return None
+    if any(x is None for x in vals):
+        return None
+    return fn(vals)
+
+
+def converged(m: dict) -> bool:
+    """Stable, every follower settles in distance, RMS distance error below 0.5 m."""
+    if not m["stable"] or not m.get("vessels"):
+        return False
+    return all(v["settle_distance_s"] is not None and v["rms_distance_m"] is not None
+               and v["rms_distance_m"] < RMS_OK_M for v in m["vessels"].values())
+
+
+def _n(x, fmt="{:.3g}") -> str:
+    if x is None:
+        return "—"
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    if isinstance(x, (int, float)):
+        return fmt.format(x)
+    return str(x)
+
+
+def _verdict(m: dict) -> str:
+    if not m["stable"]:
+        return f"**unstable** at {m.get('failure_time_s', 0):.2f} s ({m.get('failure')})"
+    return "converged" if converged(m) else "stable, not settled"
+
+
+def _row(m: dict) -> list[str]:
+    v = m.get("vessels", {})
+    cells = []
+    for vid in sorted(v):
+        x = v[vid]
+        cells.append(
+            f"{vid}: u {_n(x['peak_u'], '{:.2f}')}, settle {_n(x['settle_distance_s'], '{:.1f}')}/"
+            f"{_n(x['settle_angle_s'], '{:.1f}')} s, rms {_n(x['rms_distance_m'], '{:.3f}')} m/"
+            f"{_n(x['rms_angle_rad'], '{:.3f}')} rad, τu {_n(x['peak_tau_u'], '{:.2e}')}, τr {_n(x['peak_tau_r'], '{:.2e}')}"
+        )
+    return cells
+
+
+def _by(results, **kv):
+    out = []
+    for r in results:
+        t = r.get("tag", {})
+        if all(t.get(k) == v for k, v in kv.items()):
+            out.append(r)
+    return out
+
+
+def _one(results, **kv):
+    got = _by(results, **kv)
+    return got[0] if got else None
+
+
+def _sets(m: dict) -> str:
+    return " ".join(f"--set {s}" for s in m.get("overrides", [])) or "(none)"
+
+
+def write_report(out: Path, results: list[dict], quick: bool, elapsed_s: float, workers: int) -> Path:
+    from .reproduce import CONTROLLERS, RATES_HZ, SCENARIOS
+
+    L: list[str] = []
+    w = L.append
+    w("# Reproduction report: bioinspired hybrid sliding-mode formation control\n")
+    w(f"Generated {_dt.datetime.now().isoformat(timespec='seconds')} by `usv-sim reproduce --out {out}`"
+      f"{' --quick' if quick else ''}: {len(results)} runs, {elapsed_s:.0f} s on {workers} worker(s).\n")
+    if quick:
+        w("> **Quick mode**: 20 s runs and few sweep points. Settling and RMS numbers are not comparable "
+          "to the paper's 80 s runs; run without `--quick` for the real report.\n")
+    w("Every run below is one `usv-sim run SCENARIO --preset P --set ...` (overrides shown), so each number can "
+      "be regenerated alone. Metrics: distance/angle of the follower's control point seen from the leader; "
+      "settle = first time after which |l − l_d| < 0.5 m (angle < 0.05 rad) holds to the end; RMS over the last 20 s; "
+      "peaks are absolute; *converged* = stable, every follower settles, RMS distance < 0.5 m.\n")
+
+    # --- choices -------------------------------------------------------------------------
+    w("## 1. What the paper leaves open, and what we chose\n")
+    w("| choice | paper-line | paper-circle | where |")
+    w("|---|---|---|---|")
+    scs = {s: resolve(s, "paper") for s in SCENARIOS}
+    def both(fn):
+        return " | ".join(fn(scs[s]) for s in SCENARIOS)
+    w(f"| leader path | {both(lambda s: type(s.leader_path).__name__ + (f' R={s.leader_path.radius_m:g} m' if hasattr(s.leader_path, 'radius_m') else ''))} | `leader.*` |")
+    w(f"| leader speed | {both(lambda s: f'{s.leader_path.speed_ms:g} m/s')} | `leader.speed_ms` |")
+    w(f"| control-point offset d | {both(lambda s: f'{s.controller.cp_offset_m:g} m')} | `controller.cp_offset_m` |")
+    w(f"| k_v (27) | {both(lambda s: f'{s.controller.smc_kv:g} 1/s')} | `controller.smc_kv` |")
+    w(f"| k6, k7 (31)-(32) | {both(lambda s: f'{s.controller.bs_k6:g}, {s.controller.bs_k7:g} 1/s')} | `controller.bs_k6/bs_k7` |")
+    w(f"| Γ̇ estimate | {both(lambda s: f'dirty derivative τ={s.controller.deriv_tau_s:g} s')} | `controller.deriv_tau_s` |")
+    w(f"| u_F floor in 1/u_F | {both(lambda s: f'{s.controller.uf_min_ms:g} m/s')} | `controller.uf_min_ms` |")
+    w(f"| control rate (paper preset) | {both(lambda s: f'{s.control_rate_hz:g} Hz')} | `control.rate_hz` |")
+    w(f"| physics step | {both(lambda s: f'{s.physics_step_s:g} s RK4')} | `physics.step_s` |")
+    w("| initial velocities, filter states | u = v = r = 0; V = 0, ∫ = 0, derivative filters primed on the first tick | `followers.*` |")
+    w("| disturbance known to the law | yes (W fed to (20), (28) as printed) for the paper preset; no for practical | `controller.dist_ff` |")
+    w("| shunting discretisation | exact solution of (14) with the error held over the tick (stays in [−D, B]) | `controller.sh_disc` |")
+    w("")
+
+    # --- main ----------------------------------------------------------------------------
+    w("## 2. The paper's scenarios × controllers\n")
+    w("Paper preset = the law as printed, the paper's gains, disputed signs as printed, the disturbance fed forward, "
+      "no actuator limits; practical = section 6.\n")
+    w("| scenario | controller | rate | result | per follower: peak u, settle dist/angle, RMS dist/angle, peak τu, τr |")
+    w("|---|---|---|---|---|")
+    labels = {k: v[0] for k, v in CONTROLLERS.items()} | {"practical": "practical preset"}
+    for scn in SCENARIOS:
+        for key in list(CONTROLLERS) + ["practical"]:
+            m = _one(results, section="main", scn=scn, ctrl=key)
+            if m:
+                w(f"| {scn} | {labels[key]} | {m['control_rate_hz']:g} Hz | {_verdict(m)} | {'<br>'.join(_row(m))} |")
+    w("")
+    for scn in SCENARIOS:
+        w(f"### {scn}\n")
+        for key in list(CONTROLLERS) + ["practical"]:
+            d = Path("runs") / scn / key
+            if (out / d / "trajectories.png").exists():
+                w(f"**{labels[key]}**\n")
+                w(f"![trajectories]({d}/trajectories.png) ![errors]({d}/errors.png)")
+                w(f"![velocities]({d}/velocities.png) ![forces]({d}/forces.png)\n")
+
+    # --- claims --------------------------------------------------------------------------
+    w("## 3. The paper's headline claims\n")
+    bio_l = _one(results, section="main", scn="paper-line", ctrl="bio+smc")
+    bs_l = _one(results, section="main", scn="paper-line", ctrl="bs+smc")
+    bio_c = _one(results, section="main", scn="paper-circle", ctrl="bio+smc")
+    if bio_l and bs_l:
+        pb, pk = _worst(bio_l, "peak_u"), _worst(bs_l, "peak_u")
+        jump = pk is not None and pk > 10.0
+        near5 = pb is not None and pb < 6.5
+        w(f"- **Speed jump** (line): backstepping virtual law peak surge {_n(pk, '{:.2f}')} m/s "
+          f"({'> 10 m/s: reproduced' if jump else 'not above 10 m/s: not reproduced'}); bioinspired peak "
+          f"{_n(pb, '{:.2f}')} m/s ({'near 5 m/s: reproduced' if near5 else 'not near 5 m/s'}). "
+          f"{'' if bs_l['stable'] else 'The backstepping run went unstable (' + str(bs_l.get('failure')) + '), so its peak is the peak before failure.'}")
+    if bio_l:
+        st = _worst(bio_l, "settle_distance_s")
+        w(f"- **Convergence, line** (\"a few seconds\"): distance settles by {_n(st, '{:.1f}')} s "
+          f"({'reproduced' if st is not None and st <= 10 else 'not reproduced'}); angle by {_n(_worst(bio_l, 'settle_angle_s'), '{:.1f}')} s.")
+    if bio_c:
+        st = _worst(bio_c, "settle_distance_s")
+        w(f"- **Convergence, circle** (\"about 20 s\"): distance settles by {_n(st, '{:.1f}')} s "
+          f"({'consistent' if st is not None and st <= 30 else 'not reproduced'}); {_verdict(bio_c)}.")
+    for m, scn in ((bio_l, "line"), (bio_c, "circle")):
+        if m and m.get("vessels"):
+            ratios = []
+            for v in m["vessels"].values():
+                if v["peak_tau_r"]:
+                    ratios.append(v["tv_tau_r"] / (2 * v["peak_tau_r"]))
+            rr = max(ratios) if ratios else None
+            w(f"- **Smoothness, {scn}**: total variation of τr = {_n(rr, '{:.0f}')} × (2 × peak), i.e. the yaw moment "
+              f"swings peak-to-peak about that many times ({'chattering' if rr and rr > 20 else 'smooth'}); "
+              f"peak τu {_n(_worst(m, 'peak_tau_u'), '{:.2e}')} N, peak τr {_n(_worst(m, 'peak_tau_r'), '{:.2e}')} N·m "
+              f"(paper figures: ~1e6–1e7 N and ~1e9 N·m).")
+    w("")
+
+    # --- signs and sensitivities -----------------------------------------------------------
+    w("## 4. Sensitivity of the printed law (bioinspired + SMC, paper preset), one choice at a time\n")
+    w("Includes the disputed signs: `kv_sign` (+1 printed (28), −1 from (27)) and `sw2_sign` (−1 printed (29), "
+      "+1 from the model derivation). The v_L sign of (12)/(17) has no effect here: the virtual leader has v_L = 0.\n")
+    params = []
+    for r in _by(results, section="sweep"):
+        if r["tag"]["param"] not in params:
+            params.append(r["tag"]["param"])
+    for p in params:
+        w(f"**{p}**\n")
+        w("| scenario | value | result | per follower | overrides |")
+        w("|---|---|---|---|---|")
+        for scn in SCENARIOS:
+            for r in _by(results, section="sweep", scn=scn, param=p):
+                w(f"| {scn} | {r['tag']['value']} | {_verdict(r)} | {'<br>'.join(_row(r))} | `{_sets(r)}` |")
+        w("")
+    w("Why the printed switching sign (29) is the one that works: Γv contains −d r_F (the control-point lever), so "
+      "Γ̇v, and with it s2 = Γ̇ev + …, contains +d ṙ_F. The yaw torque therefore acts on s2 directly (relative degree "
+      "one) with a positive sign, and the reaching term must enter with −sgn(s2): the printed sign. The model "
+      "derivation that treats Γ̇v as exogenous only sees the slower path through −m11 u r / m22 and gets the opposite sign.\n")
+
+    # --- rates -----------------------------------------------------------------------------
+    w("## 5. Control rate 20–1000 Hz (sampled data, command held between ticks)\n")
+    w("Physics step 1 ms in all rows. ✓ converged, ~ stable but not settled, ✗ unstable (time of failure).\n")
+    keys = list(CONTROLLERS) + ["practical"]
+    rates_seen = sorted({r["tag"]["value"] for r in _by(results, section="rate")})
+    w("| scenario | controller | " + " | ".join(f"{hz} Hz" for hz in rates_seen) + " | minimum stable rate |")
+    w("|---|---|" + "---|" * len(rates_seen) + "---|")
+    min_rate: dict[tuple[str, str], float | None] = {}
+    for scn in SCENARIOS:
+        for key in keys:
+            cells, stab = [], {}
+            for hz in rates_seen:
+                r = _one(results, section="rate", scn=scn, ctrl=key, value=hz)
+                if r is None:
+                    cells.append("")
+                    continue
+                stab[hz] = r["stable"]
+                cells.append("✓" if converged(r) else ("~" if r["stable"] else f"✗ {r.get('failure_time_s', 0):.2f}s"))
+            ok = None
+            for hz in sorted(stab, reverse=True):
+                if stab[hz]:
+                    ok = hz
+                else:
+                    break
+            min_rate[(scn, key)] = ok
+            w(f"| {scn} | {labels[key]} | " + " | ".join(cells) + f" | {_n(ok, '{:g} Hz')} |")
+    w("")
+    w("\"Minimum stable rate\" = the lowest rate from which every higher rate in the sweep is stable.\n")
+    for scn in SCENARIOS:
+        mr = min_rate.get((scn, "bio+smc"))
+        pr = scs[scn].control_rate_hz
+        w(f"- {scn}: paper preset runs at {pr:g} Hz; measured minimum for the printed law: {_n(mr, '{:g} Hz')} "
+          f"({'consistent' if mr is not None and abs(mr - pr) < 1e-9 else 'MISMATCH: update presets.paper.control.rate_hz'}).")
+    w("")
+
+    # --- practical -------------------------------------------------------------------------
+    prac = resolve(SCENARIOS[0], "practical").controller
+    w("## 6. The practical preset (what the autopilot runs by default)\n")
+    w(f"Limits: |τu| ≤ {prac.tau_u_max_n:.3g} N and |τr| ≤ {prac.tau_r_max_nm:.3g} N·m. For this 120 t hull "
+      f"2e5 N gives a top speed τu/d11 ≈ {prac.tau_u_max_n / prac.mdl_d11:.1f} m/s and 1.7 m/s² of acceleration; 1e7 N·m "
+      f"gives {prac.tau_r_max_nm / prac.mdl_m33:.3f} rad/s² of yaw acceleration and a steady yaw rate up to "
+      f"{prac.tau_r_max_nm / prac.mdl_d33:.2f} rad/s: the order of a real waterjet/propeller installation, "
+      "two to three orders of magnitude below what the printed law asks for.\n")
+    w("What changes from the printed law, and why:\n")
+    w("1. **Bioinspired virtual velocity (17) kept unchanged** (same shunting gains): it is the part that bounds the "
+      "reference. Γu is clamped to [0, 8] m/s (`u_ref_min_ms`, `u_ref_max_ms`): no reversing (Assumption 1), no demand above what 2e5 N can reach.")
+    w("2. **Surge SMC (18)–(22) kept**, with a boundary layer sat(s1/φ1), φ1 = 0.5 m/s, η1 = 2e4 N (above the "
+      "disturbance bound 4e3 N, which the law no longer knows: `dist_ff = 0`); the integral of (18) is frozen while "
+      "τu is saturated (conditional-integration anti-windup).")
+    w("3. **Yaw channel replaced**: the sway SMC (28)–(30) needs a yaw moment ~ m22 m33/(m11 u_F) ≈ 1e8/u_F N·m per "
+      "unit of bracket, so at realistic limits it saturates permanently and stops converging (row below). Instead the "
+      "lateral row at the control point is solved for the yaw rate: v_F + d r_F = Γv + d r_F ⇒ "
+      "r_ref = r_F + (Γv − v_F)/d, bounded to ±`yr_max`, and tracked by a yaw-rate sliding loop "
+      "s_r = e_r + λ ∫e_r with boundary layer and anti-windup. Heading is then the stable internal dynamics of the "
+      "control point (time constant ≈ d/u_L).")
+    w("4. Derivatives by a 0.1 s dirty derivative; 50 Hz control; 10 ms physics step.\n")
+    w("**Before / after** (both scenarios):\n")
+    w("| scenario | variant | result | per follower |")
+    w("|---|---|---|---|")
+    for scn in SCENARIOS:
+        for r in _by(results, section="steps", scn=scn):
+            w(f"| {scn} | {r['tag']['value']} | {_verdict(r)} | {'<br>'.join(_row(r))} |")
+    w("")
+    w("**Practical-preset sensitivity**:\n")
+    w("| scenario | parameter | value | result | per follower |")
+    w("|---|---|---|---|---|")
+    for scn in SCENARIOS:
+        for r in _by(results, section="psweep", scn=scn):
+            w(f"| {scn} | {r['tag']['param']} | {r['tag']['value']} | {_verdict(r)} | {'<br>'.join(_row(r))} |")
+    w("")
+    w("**Seeded batch of random initial poses** (each follower at rest 3–20 m from its slot in a random direction, "
+      "heading within ±90° of the leader's; seeds fixed in `reproduce.py`):\n")
+    w("| scenario | runs | stable | converged | worst RMS distance (m) | worst settle (s) | peak |τu| (N) | peak |τr| (N·m) |")
+    w("|---|---|---|---|---|---|---|---|")
+    failures = []
+    for scn in SCENARIOS:
+        b = _by(results, section="batch", scn=scn)
+        if not b:
+            continue
+        conv = [r for r in b if converged(r)]
+        rms = [_worst(r, "rms_distance_m") for r in b if r["stable"]]
+        st = [_worst(r, "settle_distance_s") for r in conv]
+        tu = [_worst(r, "peak_tau_u") for r in b if r["stable"]]
+        tr = [_worst(r, "peak_tau_r") for r in b if r["stable"]]
+        w(f"| {scn} | {len(b)} | {sum(r['stable'] for r in b)} | {len(conv)} ({100 * len(conv) / len(b):.0f} %) | "
+          f"{_n(max([x for x in rms if x is not None], default=None), '{:.3f}')} | {_n(max(st, default=None), '{:.1f}')} | "
+          f"{_n(max([x for x in tu if x is not None], default=None), '{:.3g}')} | {_n(max([x for x in tr if x is not None], default=None), '{:.3g}')} |")
+        failures += [(scn, r) for r in b if not converged(r)]
+    w("")
+    if failures:
+        w("Runs that did not converge (regenerate with `usv-sim run SCENARIO --preset practical` and these overrides):\n")
+        for scn, r in failures[:20]:
+            w(f"- {scn} #{r['tag']['value']}: {_verdict(r)}; `{_sets(r)}`")
+        w("")
+    p = out / "REPORT.md"
+    p.write_text("\n".join(L) + "\n")
+    return p

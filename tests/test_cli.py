@@ -1,0 +1,61 @@
+"""usv-sim as a user runs it: a real process, files read back."""
+
+import json
+import subprocess
+
+import numpy as np
+import pytest
+
+from conftest import cli
+
+KEYS = {"peak_u", "peak_v", "peak_r", "peak_tau_u", "peak_tau_r", "settle_distance_s", "settle_angle_s",
+        "rms_distance_m", "rms_angle_rad", "tv_tau_u", "tv_tau_r"}
+
+
+@pytest.mark.parametrize("name", ["paper-line", "paper-circle"])
+def test_run_writes_metrics_series_and_figures(tmp_path, name):
+    out = tmp_path / "d"
+    p = subprocess.run([cli("usv-sim"), "run", name, "--out", str(out)], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["scenario"] == name and m["stable"] is True and m["preset"] == "paper"
+    assert set(m["vessels"]) == {"2", "3"}
+    for v in m["vessels"].values():
+        assert set(v) == KEYS
+        assert v["settle_distance_s"] is not None
+    for png in ("trajectories", "errors", "velocities", "forces"):
+        assert (out / f"{png}.png").stat().st_size > 10_000
+    z = np.load(out / "timeseries.npz")
+    assert z["state"].shape[1:] == (2, 6) and np.all(np.isfinite(z["state"]))
+    assert json.loads((out / "scenario.json").read_text())["name"] == name
+
+
+def test_bad_override_exits_2_with_message(tmp_path):
+    p = subprocess.run([cli("usv-sim"), "run", "paper-line", "--set", "controller.k1=-3", "--out", str(tmp_path)],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2
+    assert "K1" in p.stderr and "out of range" in p.stderr
+    assert not (tmp_path / "metrics.json").exists()
+
+
+def test_unstable_run_exits_3(tmp_path):
+    p = subprocess.run([cli("usv-sim"), "run", "paper-line", "--set", "control.rate_hz=50",
+                        "--set", "physics.step_s=0.01", "--out", str(tmp_path), "--no-figures"],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 3, p.stderr
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    assert m["stable"] is False and m["failure_time_s"] > 0
+
+
+def test_reproduce_quick_writes_report(tmp_path):
+    p = subprocess.run([cli("usv-sim"), "reproduce", "--quick", "--out", str(tmp_path)],
+                       capture_output=True, text=True, timeout=900)
+    assert p.returncode == 0, p.stderr[-2000:]
+    report = (tmp_path / "REPORT.md").read_text()
+    for heading in ("## 2.", "## 3.", "## 5. Control rate", "## 6. The practical preset", "Seeded batch"):
+        assert heading in report
+    assert (tmp_path / "runs" / "paper-line" / "practical" / "trajectories.png").exists()
+    results = json.loads((tmp_path / "all_metrics.json").read_text())
+    assert len(results) > 50
+    prac = [r for r in results if r["tag"].get("section") == "main" and r["tag"]["ctrl"] == "practical"]
+    assert len(prac) == 2 and all(r["stable"] for r in prac)
