@@ -19,7 +19,15 @@ from autopilot.control import (
     VesselState,
 )
 from autopilot.control.params import DynamicLaw, VirtualLaw, YawMode
-from autopilot.control.sliding_mode import HullModel, surge_smc, sway_yaw_smc, yaw_rate_smc
+from autopilot.control.sliding_mode import (
+    HullModel,
+    SurgeGains,
+    SwayGains,
+    YawRateGains,
+    surge_smc,
+    sway_yaw_smc,
+    yaw_rate_smc,
+)
 from sitl_plant.disturbance import PaperDisturbance
 from sitl_plant.hull import HULL_PRESETS, hull_rhs
 
@@ -214,7 +222,8 @@ def _surge_closed_loop(gamma_u, u0, lam1, eta1, phi1, t_end, h, loads=None):
     def f(t, y):
         x = y[None, :6]
         w = np.zeros((1, 3)) if loads is None else loads(t, x)
-        sm = surge_smc(hull, y[3], y[4], y[5], gamma_u, 0.0, y[6], lam1, eta1, phi1, True, float(w[0, 0]))
+        sm = surge_smc(hull, y[3], y[4], y[5], gamma_u, 0.0, y[6], SurgeGains(lam1, eta1, phi1, True),
+                       float(w[0, 0]))
         dx = hull_rhs(x, np.array([[sm.tau_u_n, 0.0]]), w if loads is not None else np.zeros((1, 3)), PAPER)[0]
         return np.append(dx, y[3] - gamma_u)
 
@@ -269,7 +278,8 @@ def _yaw_closed_loop(r_ref, r0, lam, eta, phi, t_end, h):
     def f(t, y):
         x = y[None, :6]
         w = loads(t, x)
-        yr = yaw_rate_smc(hull, y[3], y[4], y[5], r_ref, 0.0, y[6], lam, eta, phi, True, float(w[0, 2]))
+        yr = yaw_rate_smc(hull, y[3], y[4], y[5], r_ref, 0.0, y[6], YawRateGains(lam, eta, phi, True),
+                          float(w[0, 2]))
         dx = hull_rhs(x, np.array([[6e4, yr.tau_r_nm]]), w, PAPER)[0]
         return np.append(dx, y[5] - r_ref)
 
@@ -320,8 +330,9 @@ def _sway_closed_loop(kv_sign, sw2_sign, eta2, phi2, t_end, h, k_v=1.0, lam2=1.3
         u, v, r = y[3], y[4], y[5]
         u_dot = (hull.m22 * v * r - hull.d11 * u + tau_u + w[0, 0]) / hull.m11
         g, g_dot = gam(t)
-        sw = sway_yaw_smc(hull, u, v, r, u_dot, g, g_dot, y[6], lam2, eta2, phi2, True, k_v, kv_sign, sw2_sign,
-                          0.5, float(w[0, 1]), d_v_dot, float(w[0, 2]))
+        sw = sway_yaw_smc(hull, u, v, r, u_dot, g, g_dot, y[6],
+                          SwayGains(lam2, eta2, phi2, k_v, kv_sign, sw2_sign, 0.5, True),
+                          float(w[0, 1]), d_v_dot, float(w[0, 2]))
         return sw, w, g
 
     def f(t, y):

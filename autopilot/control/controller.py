@@ -24,7 +24,15 @@ from .geometry import FormationErrors, Geometry, VesselState, formation_errors
 from .limits import clamp, integrate_conditionally
 from .params import ControllerParams, DynamicLaw, SwitchFn, VirtualLaw, YawMode
 from .shunting import shunting_step
-from .sliding_mode import HullModel, surge_smc, sway_yaw_smc, yaw_rate_smc
+from .sliding_mode import (
+    HullModel,
+    SurgeGains,
+    SwayGains,
+    YawRateGains,
+    surge_smc,
+    sway_yaw_smc,
+    yaw_rate_smc,
+)
 from .virtual_velocity import backstepping_velocity, bioinspired_velocity
 
 
@@ -92,7 +100,11 @@ class FormationController:
         self.params = params
         p = params
         self.hull = HullModel(p.mdl_m11, p.mdl_m22, p.mdl_m33, p.mdl_d11, p.mdl_d22, p.mdl_d33)
-        self._bl = p.sw_fn == SwitchFn.SAT
+        bl = p.sw_fn == SwitchFn.SAT
+        self._surge_gains = SurgeGains(p.smc_lam1, p.smc_eta1, p.smc_phi1, bl)
+        self._sway_gains = SwayGains(p.smc_lam2, p.smc_eta2, p.smc_phi2, p.smc_kv, p.kv_sign, p.sw2_sign,
+                                     p.uf_min_ms, bl)
+        self._yaw_rate_gains = YawRateGains(p.yr_lam, p.yr_eta, p.yr_phi, bl)
         self._d_gu = DirtyDerivative(p.deriv_tau_s)
         self._d_gv = DirtyDerivative(p.deriv_tau_s)
         self._d_gr = DirtyDerivative(p.deriv_tau_s)
@@ -124,7 +136,8 @@ class FormationController:
                     raise ValueError(f"{label}.{f} is not finite: {val!r}")
         try:
             cmd, status = self._update(dt_s, own, leader, geom, dist)
-        except (OverflowError, ZeroDivisionError):
+        except (OverflowError, ZeroDivisionError, ValueError):
+            # ValueError: math domain error from cos/remainder of an overflowed angle sum
             cmd, status = None, None
         if cmd is None or not (math.isfinite(cmd.tau_u_n) and math.isfinite(cmd.tau_r_nm)):
             # A finite but extreme input overflowed somewhere: fail safe, never emit NaN/inf.
@@ -165,8 +178,7 @@ class FormationController:
         int_u_new = self.int_surge
         if p.dynamic == DynamicLaw.SMC:
             inc_u = (u - g_u) * dt
-            sm = surge_smc(hull, u, v, r, g_u, g_u_dot, self.int_surge + inc_u,
-                           p.smc_lam1, p.smc_eta1, p.smc_phi1, self._bl, d_u)  # (18)-(22)
+            sm = surge_smc(hull, u, v, r, g_u, g_u_dot, self.int_surge + inc_u, self._surge_gains, d_u)  # (18)-(22)
             tau_u_unsat, s_surge = sm.tau_u_n, sm.s1
             # d tau_u / d int = -eta1 lam1 sw'(s1) <= 0
             int_u_new = integrate_conditionally(self.int_surge, inc_u, -1.0, tau_u_unsat, p.tau_u_max_n)
@@ -187,15 +199,13 @@ class FormationController:
         if p.dynamic == DynamicLaw.SMC and p.yaw_mode == YawMode.PRINTED:
             u_dot = (hull.m22 * v * r - hull.d11 * u + tau_u + d_u) / hull.m11  # surge row of (1)
             inc_r = (v - g_v) * dt
-            sw = sway_yaw_smc(hull, u, v, r, u_dot, g_v, g_v_dot, self.int_yaw + inc_r,
-                              p.smc_lam2, p.smc_eta2, p.smc_phi2, self._bl, p.smc_kv, p.kv_sign,
-                              p.sw2_sign, p.uf_min_ms, d_v, d_v_dot, d_r)  # (23)-(30)
+            sw = sway_yaw_smc(hull, u, v, r, u_dot, g_v, g_v_dot, self.int_yaw + inc_r, self._sway_gains,
+                              d_v, d_v_dot, d_r)  # (23)-(30)
             tau_r_unsat, s_yaw = sw.tau_r_nm, sw.s2
             int_r_new = integrate_conditionally(self.int_yaw, inc_r, float(p.sw2_sign), tau_r_unsat, p.tau_r_max_nm)
         elif p.dynamic == DynamicLaw.SMC:
             inc_r = (r - r_ref) * dt
-            yr = yaw_rate_smc(hull, u, v, r, r_ref, r_ref_dot, self.int_yaw + inc_r,
-                              p.yr_lam, p.yr_eta, p.yr_phi, self._bl, d_r)
+            yr = yaw_rate_smc(hull, u, v, r, r_ref, r_ref_dot, self.int_yaw + inc_r, self._yaw_rate_gains, d_r)
             tau_r_unsat, s_yaw = yr.tau_r_nm, yr.s_r
             int_r_new = integrate_conditionally(self.int_yaw, inc_r, -1.0, tau_r_unsat, p.tau_r_max_nm)
         else:

@@ -32,6 +32,8 @@ def shunting_step(
         if rate <= 0.0:
             return v  # A = 0 and e = 0: dV/dt = 0
         v_inf = (b * f - d * g) / rate  # in [-D, B]
+        if not math.isfinite(v_inf):  # b*f overflowed for |e| ~ 1e308: same value, other rounding
+            v_inf = b * (f / rate) - d * (g / rate)
         return v_inf + (v - v_inf) * math.exp(-rate * dt_s)
     nxt = v + dt_s * (-a * v + (b - v) * f - (d + v) * g)
     return min(max(nxt, -d), b)

@@ -27,6 +27,31 @@ class HullModel(NamedTuple):
     d33: float
 
 
+class SurgeGains(NamedTuple):
+    lam1: float  # 1/s, surface (18)
+    eta1: float  # N, switching gain (21)
+    phi1: float  # m/s, boundary layer
+    boundary_layer: bool  # sat(s/phi) instead of sgn(s)
+
+
+class SwayGains(NamedTuple):
+    lam2: float  # 1/s, surface (23)
+    eta2: float  # switching gain (29)
+    phi2: float  # boundary layer
+    k_v: float  # 1/s, (27)
+    kv_sign: int  # +1 printed (28), -1 consistent with (27)
+    sw2_sign: int  # -1 printed (29), +1 model derivation
+    u_floor: float  # m/s, floor on u_F in the 1/u_F terms
+    boundary_layer: bool
+
+
+class YawRateGains(NamedTuple):
+    lam: float  # 1/s
+    eta: float  # N.m
+    phi: float  # rad/s
+    boundary_layer: bool
+
+
 class SurgeSMC(NamedTuple):
     tau_u_n: float
     s1: float
@@ -41,17 +66,15 @@ def surge_smc(
     gamma_u: float,
     gamma_u_dot: float,
     int_e_u: float,
-    lam1: float,
-    eta1: float,
-    phi1: float,
-    boundary_layer: bool,
+    g: SurgeGains,
     d_u: float,
 ) -> SurgeSMC:
     """eqs. (18)-(22). Substituting into (1) gives ds1/dt = -(eta1/m11) sw(s1)."""
+    lam1 = g.lam1
     e_u = u - gamma_u
     s1 = e_u + lam1 * int_e_u  # (18)
     tau_eq = hull.m11 * gamma_u_dot - lam1 * hull.m11 * e_u - hull.m22 * v * r + hull.d11 * u - d_u  # (20)
-    tau_sw = -eta1 * switch(s1, phi1, boundary_layer)  # (21)
+    tau_sw = -g.eta1 * switch(s1, g.phi1, g.boundary_layer)  # (21)
     return SurgeSMC(tau_eq + tau_sw, s1, e_u)  # (22)
 
 
@@ -72,14 +95,7 @@ def sway_yaw_smc(
     gamma_v: float,
     gamma_v_dot: float,
     int_e_v: float,
-    lam2: float,
-    eta2: float,
-    phi2: float,
-    boundary_layer: bool,
-    k_v: float,
-    kv_sign: int,
-    sw2_sign: int,
-    u_floor: float,
+    g: SwayGains,
     d_v: float,
     d_v_dot: float,
     d_r: float,
@@ -93,18 +109,19 @@ def sway_yaw_smc(
     "+" (sw2_sign = +1); the paper prints "-" (sw2_sign = -1).
     """
     m11, m22, m33, _, d22, d33 = hull
+    lam2 = g.lam2
     v_dot = (-m11 * u * r - d22 * v + d_v) / m22  # sway row of (1)
     e_v = v - gamma_v
     e_v_dot = v_dot - gamma_v_dot  # (25)
     s2 = e_v_dot + 2.0 * lam2 * e_v + lam2 * lam2 * int_e_v  # (23)
-    u_f = u if u > u_floor else u_floor  # floor on the 1/u_F terms
+    u_f = u if u > g.u_floor else g.u_floor  # floor on the 1/u_F terms
     gain = m22 * m33 / (m11 * u_f)
     bracket = (
-        (d22 / m22) * v_dot - d_v_dot / m22 + kv_sign * k_v * gamma_v_dot
+        (d22 / m22) * v_dot - d_v_dot / m22 + g.kv_sign * g.k_v * gamma_v_dot
         - 2.0 * lam2 * e_v_dot - lam2 * lam2 * e_v
     )
     tau_eq = -gain * bracket - m33 * u_dot * r / u_f - (m11 - m22) * u * v + d33 * r - d_r  # (28)
-    tau_sw = sw2_sign * gain * eta2 * switch(s2, phi2, boundary_layer)  # (29)
+    tau_sw = g.sw2_sign * gain * g.eta2 * switch(s2, g.phi2, g.boundary_layer)  # (29)
     return SwaySMC(tau_eq + tau_sw, s2, e_v, e_v_dot, v_dot)  # (30)
 
 
@@ -122,10 +139,7 @@ def yaw_rate_smc(
     r_ref: float,
     r_ref_dot: float,
     int_e_r: float,
-    lam: float,
-    eta: float,
-    phi: float,
-    boundary_layer: bool,
+    g: YawRateGains,
     d_r: float,
 ) -> YawRateSMC:
     """Practical yaw channel: track a bounded yaw-rate reference.
@@ -135,9 +149,9 @@ def yaw_rate_smc(
     gives ds_r/dt = -(eta/m33) sw(s_r): the same structure as the surge SMC (18)-(22).
     """
     e_r = r - r_ref
-    s_r = e_r + lam * int_e_r
+    s_r = e_r + g.lam * int_e_r
     tau = (
-        hull.m33 * (r_ref_dot - lam * e_r) - (hull.m11 - hull.m22) * u * v + hull.d33 * r - d_r
-        - eta * switch(s_r, phi, boundary_layer)
+        hull.m33 * (r_ref_dot - g.lam * e_r) - (hull.m11 - hull.m22) * u * v + hull.d33 * r - d_r
+        - g.eta * switch(s_r, g.phi, g.boundary_layer)
     )
     return YawRateSMC(tau, s_r, e_r)
