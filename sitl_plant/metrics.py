@@ -64,12 +64,26 @@ def run_metrics(res, scn, controller_label: str) -> dict:
         out["failure_time_s"] = res.failure_time_s
     if len(res.t_s) < 2:
         return out
+    out["references"] = {}
     for i, fs in enumerate(scn.followers):
-        out["vessels"][str(fs.vessel_id)] = vessel_metrics(
+        v = vessel_metrics(
             res.t_s, res.status["dist_m"][:, i], res.status["angle_rad"][:, i],
             fs.geometry.dist_m, fs.geometry.angle_rad, res.state[:, i, :], res.tau[:, i, :],
         )
+        out["vessels"][str(fs.vessel_id)] = v
+        out["references"][str(fs.vessel_id)] = {
+            # virtual-velocity peaks: the "speed jump" is a property of the reference
+            "peak_gamma_u": _f(np.nanmax(np.abs(res.status["gamma_u_ms"][:, i]))),
+            "peak_gamma_v": _f(np.nanmax(np.abs(res.status["gamma_v_ms"][:, i]))),
+            # chatter index: total variation / (2 x peak) = number of full peak-to-peak swings
+            "chatter_tau_u": _chatter(v["tv_tau_u"], v["peak_tau_u"]),
+            "chatter_tau_r": _chatter(v["tv_tau_r"], v["peak_tau_r"]),
+        }
     return out
+
+
+def _chatter(tv, peak):
+    return None if not tv or not peak else tv / (2.0 * peak)
 
 
 def controller_label(params) -> str:

@@ -45,15 +45,23 @@ def _verdict(m: dict) -> str:
 
 def _row(m: dict) -> list[str]:
     v = m.get("vessels", {})
+    refs = m.get("references", {})
     cells = []
     for vid in sorted(v):
         x = v[vid]
+        ch = refs.get(vid, {}).get("chatter_tau_r")
         cells.append(
             f"{vid}: u {_n(x['peak_u'], '{:.2f}')}, settle {_n(x['settle_distance_s'], '{:.1f}')}/"
             f"{_n(x['settle_angle_s'], '{:.1f}')} s, rms {_n(x['rms_distance_m'], '{:.3f}')} m/"
-            f"{_n(x['rms_angle_rad'], '{:.3f}')} rad, τu {_n(x['peak_tau_u'], '{:.2e}')}, τr {_n(x['peak_tau_r'], '{:.2e}')}"
+            f"{_n(x['rms_angle_rad'], '{:.3f}')} rad, τu {_n(x['peak_tau_u'], '{:.2e}')}, τr {_n(x['peak_tau_r'], '{:.2e}')}, "
+            f"chatter τr {_n(ch, '{:.0f}')}"
         )
     return cells
+
+
+def _worst_ref(m: dict, key: str):
+    vals = [r.get(key) for r in m.get("references", {}).values() if r.get(key) is not None]
+    return max(vals) if vals else None
 
 
 def _by(results, **kv):
@@ -88,7 +96,9 @@ def write_report(out: Path, results: list[dict], quick: bool, elapsed_s: float, 
     w("Every run below is one `usv-sim run SCENARIO --preset P --set ...` (overrides shown), so each number can "
       "be regenerated alone. Metrics: distance/angle of the follower's control point seen from the leader; "
       "settle = first time after which |l − l_d| < 0.5 m (angle < 0.05 rad) holds to the end; RMS over the last 20 s; "
-      "peaks are absolute; *converged* = stable, every follower settles, RMS distance < 0.5 m.\n")
+      "peaks are absolute; *converged* = stable, every follower settles, RMS distance < 0.5 m; "
+      "*chatter* = total variation of the command / (2 × its peak), the number of full peak-to-peak swings "
+      "(≈ 1–10 for a smooth transient, thousands when the sign flips every tick).\n")
 
     # --- choices -------------------------------------------------------------------------
     w("## 1. What the paper leaves open, and what we chose\n")
@@ -140,12 +150,36 @@ def write_report(out: Path, results: list[dict], quick: bool, elapsed_s: float, 
     bio_c = _one(results, section="main", scn="paper-circle", ctrl="bio+smc")
     if bio_l and bs_l:
         pb, pk = _worst(bio_l, "peak_u"), _worst(bs_l, "peak_u")
-        jump = pk is not None and pk > 10.0
-        near5 = pb is not None and pb < 6.5
-        w(f"- **Speed jump** (line): backstepping virtual law peak surge {_n(pk, '{:.2f}')} m/s "
-          f"({'> 10 m/s: reproduced' if jump else 'not above 10 m/s: not reproduced'}); bioinspired peak "
-          f"{_n(pb, '{:.2f}')} m/s ({'near 5 m/s: reproduced' if near5 else 'not near 5 m/s'}). "
-          f"{'' if bs_l['stable'] else 'The backstepping run went unstable (' + str(bs_l.get('failure')) + '), so its peak is the peak before failure.'}")
+        note = ""
+        if not bs_l["stable"]:
+            note = (f" The backstepping + SMC run goes unstable ({bs_l.get('failure')} at "
+                    f"{bs_l.get('failure_time_s') or 0.0:.2f} s), so its peak is the peak before failure; the "
+                    "comparison that isolates the virtual law is the table below.")
+        w(f"- **Speed jump**, with the printed SMC below each law (line): backstepping virtual law peak surge "
+          f"{_n(pk, '{:.2f}')} m/s, bioinspired {_n(pb, '{:.2f}')} m/s.{note}")
+    jumps = _by(results, section="jump")
+    if jumps:
+        w("")
+        w("  Same dynamic layer under both virtual laws (peak |Γu| is the virtual surge reference, peak u the hull's surge speed):\n")
+        w("  | scenario | dynamic layer | virtual law | result | peak |Γu| (m/s) | peak u (m/s) | peak |Γv| (m/s) |")
+        w("  |---|---|---|---|---|---|---|")
+        for scn in SCENARIOS:
+            for r in _by(results, section="jump", scn=scn):
+                w(f"  | {scn} | {r['tag']['value']} | {r['tag']['ctrl']} | {_verdict(r)} | "
+                  f"{_n(_worst_ref(r, 'peak_gamma_u'), '{:.2f}')} | {_n(_worst(r, 'peak_u'), '{:.2f}')} | "
+                  f"{_n(_worst_ref(r, 'peak_gamma_v'), '{:.2f}')} |")
+        w("")
+        for scn in SCENARIOS:
+            for dyn in sorted({r["tag"]["value"] for r in jumps}):
+                b = _one(results, section="jump", scn=scn, ctrl="bioinspired", value=dyn)
+                k = _one(results, section="jump", scn=scn, ctrl="backstepping", value=dyn)
+                if b and k:
+                    gb, gk = _worst_ref(b, "peak_gamma_u"), _worst_ref(k, "peak_gamma_u")
+                    if gb and gk:
+                        w(f"  - {scn}, {dyn}: backstepping reference peaks at {gk:.2f} m/s "
+                          f"({'> 10 m/s' if gk > 10 else '≤ 10 m/s'}), bioinspired at {gb:.2f} m/s "
+                          f"({gk / gb:.1f}× smaller{', near 5 m/s' if 3.5 <= gb <= 6.5 else ''}).")
+        w("")
     if bio_l:
         st = _worst(bio_l, "settle_distance_s")
         w(f"- **Convergence, line** (\"a few seconds\"): distance settles by {_n(st, '{:.1f}')} s "
@@ -190,7 +224,11 @@ def write_report(out: Path, results: list[dict], quick: bool, elapsed_s: float, 
 
     # --- rates -----------------------------------------------------------------------------
     w("## 5. Control rate 20–1000 Hz (sampled data, command held between ticks)\n")
-    w("Physics step 1 ms in all rows. ✓ converged, ~ stable but not settled, ✗ unstable (time of failure).\n")
+    from .reproduce import PERTURB_M
+
+    w("Physics step 1 ms in all rows. Each cell is the nominal start plus starts nudged by "
+      f"{', '.join(f'{e:g}' for e in PERTURB_M[1:])} m: ✓ all converged, ~ all stable but not all settled, "
+      "✗ k/n runs unstable (earliest failure time).\n")
     keys = list(CONTROLLERS) + ["practical"]
     rates_seen = sorted({r["tag"]["value"] for r in _by(results, section="rate")})
     w("| scenario | controller | " + " | ".join(f"{hz} Hz" for hz in rates_seen) + " | minimum stable rate |")
@@ -200,12 +238,17 @@ def write_report(out: Path, results: list[dict], quick: bool, elapsed_s: float, 
         for key in keys:
             cells, stab = [], {}
             for hz in rates_seen:
-                r = _one(results, section="rate", scn=scn, ctrl=key, value=hz)
-                if r is None:
+                rs = _by(results, section="rate", scn=scn, ctrl=key, value=hz)
+                if not rs:
                     cells.append("")
                     continue
-                stab[hz] = r["stable"]
-                cells.append("✓" if converged(r) else ("~" if r["stable"] else f"✗ {r.get('failure_time_s', 0):.2f}s"))
+                stab[hz] = all(r["stable"] for r in rs)
+                bad = [r for r in rs if not r["stable"]]
+                if not bad:
+                    cells.append("✓" if all(converged(r) for r in rs) else "~")
+                else:
+                    first = min(r.get("failure_time_s") or 0.0 for r in bad)
+                    cells.append(f"✗ {len(bad)}/{len(rs)} ({first:.2f}s)")
             ok = None
             for hz in sorted(stab, reverse=True):
                 if stab[hz]:
@@ -260,27 +303,31 @@ def write_report(out: Path, results: list[dict], quick: bool, elapsed_s: float, 
     w("")
     w("**Seeded batch of random initial poses** (each follower at rest 3–20 m from its slot in a random direction, "
       "heading within ±90° of the leader's; seeds fixed in `reproduce.py`):\n")
-    w("| scenario | runs | stable | converged | worst RMS distance (m) | worst settle (s) | peak |τu| (N) | peak |τr| (N·m) |")
-    w("|---|---|---|---|---|---|---|---|")
+    w("| scenario | yaw law | runs | stable | converged | worst RMS distance (m) | worst settle (s) | peak |τu| (N) | peak |τr| (N·m) | median chatter τr |")
+    w("|---|---|---|---|---|---|---|---|---|---|")
     failures = []
-    for scn in SCENARIOS:
-        b = _by(results, section="batch", scn=scn)
+    for scn, yaw in [(s_, y_) for s_ in SCENARIOS for y_ in ("practical", "printed-yaw")]:
+        b = _by(results, section="batch", scn=scn, ctrl=yaw)
         if not b:
             continue
+        chat = sorted(x for x in (_worst_ref(r, "chatter_tau_r") for r in b if r["stable"]) if x is not None)
+        med_chat = chat[len(chat) // 2] if chat else None
         conv = [r for r in b if converged(r)]
         rms = [_worst(r, "rms_distance_m") for r in b if r["stable"]]
         st = [_worst(r, "settle_distance_s") for r in conv]
         tu = [_worst(r, "peak_tau_u") for r in b if r["stable"]]
         tr = [_worst(r, "peak_tau_r") for r in b if r["stable"]]
-        w(f"| {scn} | {len(b)} | {sum(r['stable'] for r in b)} | {len(conv)} ({100 * len(conv) / len(b):.0f} %) | "
+        yaw_label = "cp_rate (practical)" if yaw == "practical" else "printed (28)-(30), same limits"
+        w(f"| {scn} | {yaw_label} | {len(b)} | {sum(r['stable'] for r in b)} | {len(conv)} ({100 * len(conv) / len(b):.0f} %) | "
           f"{_n(max([x for x in rms if x is not None], default=None), '{:.3f}')} | {_n(max(st, default=None), '{:.1f}')} | "
-          f"{_n(max([x for x in tu if x is not None], default=None), '{:.3g}')} | {_n(max([x for x in tr if x is not None], default=None), '{:.3g}')} |")
-        failures += [(scn, r) for r in b if not converged(r)]
+          f"{_n(max([x for x in tu if x is not None], default=None), '{:.3g}')} | {_n(max([x for x in tr if x is not None], default=None), '{:.3g}')} | {_n(med_chat, '{:.0f}')} |")
+        if yaw == "practical":
+            failures += [(scn, r) for r in b if not converged(r)]
     w("")
     if failures:
         w("Runs that did not converge (regenerate with `usv-sim run SCENARIO --preset practical` and these overrides):\n")
         for scn, r in failures[:20]:
-            w(f"- {scn} #{r['tag']['value']}: {_verdict(r)}; `{_sets(r)}`")
+            w(f"- {scn} #{r['tag']['value']} (practical): {_verdict(r)}; `{_sets(r)}`")
         w("")
     p = out / "REPORT.md"
     p.write_text("\n".join(L) + "\n")

@@ -30,6 +30,10 @@ CONTROLLERS = {
 }
 RATES_HZ = (20, 50, 100, 200, 500, 1000)
 FINE_STEP = ("physics.step_s=0.001",)  # divides every control period of the rate sweep
+# A rate counts as stable only if the run is stable from the nominal start and from starts moved
+# by these distances (m, every follower's x): the sgn-switched printed law is chaotic, and a
+# single run can be stable by luck (a 1e-7 m nudge flips it at 500 Hz).
+PERTURB_M = (0.0, 1e-6, 1e-3)
 BATCH_SIZE = 50
 RMS_OK_M = 0.5
 
@@ -49,8 +53,9 @@ def _plan(out: Path, quick: bool) -> list[Job]:
         for key, (_, sets) in list(CONTROLLERS.items()) + [("practical", ("", ()))]:
             preset = "practical" if key == "practical" else "paper"
             for hz in rates:
-                jobs.append(Job(scn, preset, sets + FINE_STEP + (f"control.rate_hz={hz}",) + dur, None, False,
-                                {"section": "rate", "scn": scn, "ctrl": key, "value": hz}))
+                for eps in PERTURB_M[: 2 if quick else None]:
+                    jobs.append(Job(scn, preset, sets + FINE_STEP + (f"control.rate_hz={hz}",) + _nudge(scn, eps) + dur,
+                                    None, False, {"section": "rate", "scn": scn, "ctrl": key, "value": hz, "eps": eps}))
 
         sweeps = {
             "cp_offset_m": ("controller.cp_offset_m", (2.0, 5.0, 10.0, 20.0)),
@@ -91,11 +96,33 @@ def _plan(out: Path, quick: bool) -> list[Job]:
             jobs.append(Job(scn, preset, sets + dur, None, False,
                             {"section": "steps", "scn": scn, "ctrl": "practical", "value": label}))
 
+        # The speed jump is a property of the virtual law: compare both laws under the same, stable,
+        # dynamic layer (backstepping (31)-(32); the practical layer without limits).
+        for dyn_label, preset, dyn_sets in (
+            ("backstepping dynamics (31)-(32)", "paper", ("controller.dynamic=backstepping",)),
+            ("practical dynamics, no limits", "practical", ("controller.tau_u_max_n=inf", "controller.tau_r_max_nm=inf",
+                                                            "controller.u_ref_max_ms=inf", "controller.u_ref_min_ms=-inf")),
+        ):
+            for virt in ("bioinspired", "backstepping"):
+                jobs.append(Job(scn, preset, dyn_sets + (f"controller.virtual={virt}",) + dur, None, False,
+                                {"section": "jump", "scn": scn, "ctrl": virt, "value": dyn_label}))
+
         rng = random.Random(20261213 + SCENARIOS.index(scn))
         for b in range(4 if quick else BATCH_SIZE):
-            jobs.append(Job(scn, "practical", _random_pose(scn, rng) + dur, None, False,
+            pose = _random_pose(scn, rng)
+            jobs.append(Job(scn, "practical", pose + dur, None, False,
                             {"section": "batch", "scn": scn, "ctrl": "practical", "value": b}))
+            # side by side: the printed yaw law (28)-(30) with the same limits, boundary layer and rate
+            jobs.append(Job(scn, "practical", pose + ("controller.yaw_mode=printed",) + dur, None, False,
+                            {"section": "batch", "scn": scn, "ctrl": "printed-yaw", "value": b}))
     return jobs
+
+
+def _nudge(scn_name: str, eps_m: float) -> tuple[str, ...]:
+    if eps_m == 0.0:
+        return ()
+    scn = resolve(scn_name, "paper")
+    return tuple(f"followers.{f.vessel_id}.x_m={f.initial.x_m + eps_m!r}" for f in scn.followers)
 
 
 def _random_pose(scn_name: str, rng: random.Random) -> tuple[str, ...]:
