@@ -42,20 +42,13 @@ def write_figures(res, scn, out_dir: Path, title: str = "") -> list[Path]:
     ax.set_title(f"{head}\ntrajectories (NED)", fontsize=9)
     paths.append(_save(fig, out_dir / "trajectories.png", plt))
 
-    fig, axs = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
-    for i, vid in enumerate(ids):
+    err_l, err_a = [], []
+    for i in range(len(ids)):
         g = scn.followers[i].geometry
-        axs[0].plot(t, res.status["dist_m"][:, i] - g.dist_m, lw=1, label=f"usv{vid}")
-        ang = np.array([wrap_pi(a - g.angle_rad) for a in res.status["angle_rad"][:, i]])
-        axs[1].plot(t, ang, lw=1, label=f"usv{vid}")
-    axs[0].set_ylabel("l − l_d (m)")
-    axs[1].set_ylabel("φ − φ_d (rad)")
-    axs[1].set_xlabel("time (s)")
-    for a in axs:
-        a.grid(alpha=0.3)
-        a.legend(fontsize=8)
-    axs[0].set_title(f"{head}\ndistance and angle errors of the control point", fontsize=9)
-    paths.append(_save(fig, out_dir / "errors.png", plt))
+        err_l.append(res.status["dist_m"][:, i] - g.dist_m)
+        err_a.append(np.array([wrap_pi(a - g.angle_rad) for a in res.status["angle_rad"][:, i]]))
+    paths.append(_two_panel(plt, t, ids, (err_l, "l − l_d (m)"), (err_a, "φ − φ_d (rad)"),
+                            f"{head}\ndistance and angle errors of the control point", out_dir / "errors.png"))
 
     fig, axs = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
     for i, vid in enumerate(ids):
@@ -70,19 +63,24 @@ def write_figures(res, scn, out_dir: Path, title: str = "") -> list[Path]:
     axs[0].set_title(f"{head}\nvelocities", fontsize=9)
     paths.append(_save(fig, out_dir / "velocities.png", plt))
 
-    fig, axs = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
-    for i, vid in enumerate(ids):
-        axs[0].plot(t, res.tau[:, i, 0], lw=0.8, label=f"usv{vid}")
-        axs[1].plot(t, res.tau[:, i, 1], lw=0.8, label=f"usv{vid}")
-    axs[0].set_ylabel("τu (N)")
-    axs[1].set_ylabel("τr (N·m)")
-    axs[1].set_xlabel("time (s)")
-    for a in axs:
-        a.grid(alpha=0.3)
-        a.legend(fontsize=8)
-    axs[0].set_title(f"{head}\nsurge thrust and yaw moment", fontsize=9)
-    paths.append(_save(fig, out_dir / "forces.png", plt))
+    paths.append(_two_panel(plt, t, ids, ([res.tau[:, i, 0] for i in range(len(ids))], "τu (N)"),
+                            ([res.tau[:, i, 1] for i in range(len(ids))], "τr (N·m)"),
+                            f"{head}\nsurge thrust and yaw moment", out_dir / "forces.png"))
     return paths
+
+
+def _two_panel(plt, t, ids, top, bottom, title: str, path: Path) -> Path:
+    """Two stacked time plots, one line per follower: top = (series, ylabel), bottom likewise."""
+    fig, axs = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+    for ax, (series, ylabel) in zip(axs, (top, bottom)):
+        for y, vid in zip(series, ids):
+            ax.plot(t, y, lw=0.9, label=f"usv{vid}")
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    axs[1].set_xlabel("time (s)")
+    axs[0].set_title(title, fontsize=9)
+    return _save(fig, path, plt)
 
 
 def _save(fig, path: Path, plt) -> Path:

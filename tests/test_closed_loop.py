@@ -39,16 +39,37 @@ def test_zero_order_hold_command_constant_between_ticks():
     np.testing.assert_array_equal(res.tau[:, :, 0], res.status["tau_u_n"])
 
 
-def test_paper_preset_line_settles():
-    res_scn = resolve("paper-line", "paper")
-    res = simulate(res_scn)
-    m = run_metrics(res, res_scn, "paper")
-    assert m["stable"]
+@pytest.mark.parametrize("nudge_m", [0.0, 1e-6])
+def test_paper_preset_line_settles(nudge_m):
+    """The printed law at the paper preset's rate; a 1e-6 m nudge of the start must not matter
+    (at 500 Hz it does: the sgn-switched law is chaotic there, see REPORT.md section 5)."""
+    base = resolve("paper-line", "paper")
+    assert base.control_rate_hz == 1000.0
+    sets = [f"followers.{f.vessel_id}.x_m={f.initial.x_m + nudge_m!r}" for f in base.followers]
+    scn = resolve("paper-line", "paper", sets)
+    res = simulate(scn)
+    m = run_metrics(res, scn, "paper")
+    assert m["stable"], m.get("failure")
     for v in m["vessels"].values():
         assert v["settle_distance_s"] is not None and v["settle_distance_s"] < 10.0
         assert v["rms_distance_m"] < 0.1
     # the printed law's command magnitudes are far beyond real thrusters (CONTROL_LAW.md)
     assert max(v["peak_tau_r"] for v in m["vessels"].values()) > 1e9
+
+
+def test_waypoints_scenario_holds_formation_through_turns():
+    scn = resolve("waypoints")
+    assert scn.controller.yaw_mode.name == "CP_RATE" and scn.control_rate_hz == 50.0
+    res = simulate(scn)
+    m = run_metrics(res, scn, "practical")
+    assert m["stable"]
+    turning = np.abs(res.leader[:, 5]) > 1e-6
+    assert turning.sum() > 100, "the path has turns"
+    after = res.t_s > 30.0
+    for i in range(len(scn.followers)):
+        err = np.abs(res.status["dist_m"][:, i] - scn.followers[i].geometry.dist_m)
+        assert np.max(err[after & turning]) < 0.5
+        assert np.max(err[after]) < 0.5
 
 
 def test_unstable_run_stops_with_reason():
