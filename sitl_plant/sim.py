@@ -72,7 +72,7 @@ def simulate(scn: Scenario, progress=None) -> SimResult:
     x_rec = np.full((ticks, n, 6), np.nan)
     tau_rec = np.full((ticks, n, 2), np.nan)
     w_rec = np.full((ticks, n, 3), np.nan)
-    st_rec = {k: np.full((ticks, n), np.nan) for k in STATUS_FIELDS}
+    st_rows: list[list] = []  # per tick, one ControllerStatus per follower; stacked at the end
     tau = np.zeros((n, 2))
 
     def f(t, xs):
@@ -89,13 +89,13 @@ def simulate(scn: Scenario, progress=None) -> SimResult:
         if bad:
             stable, failure, t_fail, k_end = False, bad, t, k
             break
+        row = []
+        xl, wl = x.tolist(), w.tolist()
         for i, c in enumerate(ctrls):
-            own = VesselState(*map(float, x[i]))
-            dist = Disturbance(float(w[i, 0]), float(w[i, 1]), float(w[i, 2]))
-            cmd, st = c.update(period, own, leader, geoms[i], dist)
+            cmd, st = c.update(period, VesselState(*xl[i]), leader, geoms[i], Disturbance(*wl[i]))
             tau[i, 0], tau[i, 1] = cmd.tau_u_n, cmd.tau_r_nm
-            for name in STATUS_FIELDS:
-                st_rec[name][k, i] = getattr(st, name)
+            row.append(st)
+        st_rows.append(row)
         t_rec[k] = t
         lead_rec[k] = lead
         x_rec[k] = x
@@ -108,15 +108,21 @@ def simulate(scn: Scenario, progress=None) -> SimResult:
         if progress is not None and k % 500 == 0:
             progress(k / ticks)
     sl = slice(0, k_end if not stable else ticks)
+    st_arr = np.array(st_rows, dtype=float).reshape(len(st_rows), n, len(STATUS_FIELDS))
+    st_rec = {name: st_arr[:, :, j] for j, name in enumerate(STATUS_FIELDS)}
     return SimResult(
         scenario=scn.name, t_s=t_rec[sl], leader=lead_rec[sl], follower_ids=[fs.vessel_id for fs in scn.followers],
-        state=x_rec[sl], tau=tau_rec[sl], loads=w_rec[sl], status={k: v[sl] for k, v in st_rec.items()},
+        state=x_rec[sl], tau=tau_rec[sl], loads=w_rec[sl], status=st_rec,
         stable=stable, failure=failure, failure_time_s=t_fail,
         meta={"control_rate_hz": scn.control_rate_hz, "physics_step_s": h, "duration_s": scn.duration_s},
     )
 
 
 def _check_state(x: np.ndarray) -> str | None:
+    a = np.abs(x)
+    # one pass for the common case; NaN fails every comparison, so it lands in the slow path
+    if a[:, 3:5].max() <= MAX_SPEED_MS and a[:, 5].max() <= MAX_YAW_RATE_RADS and a[:, :2].max() <= MAX_RANGE_M:
+        return None
     if not np.all(np.isfinite(x)):
         return "non-finite state"
     if np.any(np.abs(x[:, 3:5]) > MAX_SPEED_MS):

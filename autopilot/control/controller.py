@@ -16,7 +16,8 @@ derivative estimates are the dirty derivative of derivative.py.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
+from typing import NamedTuple
 
 from .backstepping import backstepping_surge, backstepping_yaw
 from .derivative import DirtyDerivative
@@ -58,9 +59,10 @@ class Command:
     tau_r_nm: float
 
 
-@dataclass(frozen=True, slots=True)
-class ControllerStatus:
-    """Every internal quantity of one update (for logs, plots and tests)."""
+class ControllerStatus(NamedTuple):
+    """Every internal quantity of one update (for logs, plots and tests).
+
+    A NamedTuple: cheap to build at the control rate and to stack into arrays for a log."""
 
     e_x_m: float
     e_y_m: float
@@ -90,7 +92,7 @@ class ControllerStatus:
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
-        return tuple(f.name for f in fields(cls))
+        return cls._fields
 
 
 class FormationController:
