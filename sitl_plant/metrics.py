@@ -57,6 +57,7 @@ def run_metrics(res, scn, controller_label: str) -> dict:
         "controller": controller_label,
         "stable": bool(res.stable),
         "control_rate_hz": scn.control_rate_hz,
+        "duration_s": scn.duration_s,
         "vessels": {},
     }
     if not res.stable:

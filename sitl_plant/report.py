@@ -196,7 +196,7 @@ def write_report(out: Path, results: list[dict], quick: bool, elapsed_s: float, 
                     ratios.append(v["tv_tau_r"] / (2 * v["peak_tau_r"]))
             rr = max(ratios) if ratios else None
             w(f"- **Smoothness, {scn}**: total variation of τr = {_n(rr, '{:.0f}')} × (2 × peak), i.e. the yaw moment "
-              f"swings peak-to-peak about that many times ({'chattering' if rr and rr > 20 else 'smooth'}); "
+              f"swings peak-to-peak about that many times ({'chattering: the no-chattering claim is not reproduced' if rr and rr > 20 else 'smooth: reproduced'}); "
               f"peak τu {_n(_worst(m, 'peak_tau_u'), '{:.2e}')} N, peak τr {_n(_worst(m, 'peak_tau_r'), '{:.2e}')} N·m "
               f"(paper figures: ~1e6–1e7 N and ~1e9 N·m).")
     w("")
@@ -263,7 +263,7 @@ def write_report(out: Path, results: list[dict], quick: bool, elapsed_s: float, 
         mr = min_rate.get((scn, "bio+smc"))
         pr = scs[scn].control_rate_hz
         w(f"- {scn}: paper preset runs at {pr:g} Hz; measured minimum for the printed law: {_n(mr, '{:g} Hz')} "
-          f"({'consistent' if mr is not None and abs(mr - pr) < 1e-9 else 'MISMATCH: update presets.paper.control.rate_hz'}).")
+          f"({'consistent' if mr is not None and abs(mr - pr) < 1e-9 else 'MISMATCH: update presets.paper.control.rate_hz in ' + scn + '.toml'}).")
     w("")
 
     # --- practical -------------------------------------------------------------------------
@@ -280,8 +280,10 @@ def write_report(out: Path, results: list[dict], quick: bool, elapsed_s: float, 
     w("2. **Surge SMC (18)–(22) kept**, with a boundary layer sat(s1/φ1), φ1 = 0.5 m/s, η1 = 2e4 N (above the "
       "disturbance bound 4e3 N, which the law no longer knows: `dist_ff = 0`); the integral of (18) is frozen while "
       "τu is saturated (conditional-integration anti-windup).")
-    w("3. **Yaw channel replaced**: the sway SMC (28)–(30) needs a yaw moment ~ m22 m33/(m11 u_F) ≈ 1e8/u_F N·m per "
-      "unit of bracket, so at realistic limits it saturates permanently and stops converging (row below). Instead the "
+    w("3. **Yaw channel replaced**: the sway SMC (28)–(30) asks for a yaw moment ~ m22 m33/(m11 u_F) ≈ 1e8/u_F N·m "
+      "per unit of its bracket, so with a realistic limit it is saturated almost all the time and becomes a bang-bang "
+      "law. In these scenarios it still converges (rows below), but its yaw moment flips between ±limit on most "
+      "ticks (chatter column): no thruster can do that, and the paper's no-chattering claim is lost. Instead the "
       "lateral row at the control point is solved for the yaw rate: v_F + d r_F = Γv + d r_F ⇒ "
       "r_ref = r_F + (Γv − v_F)/d, bounded to ±`yr_max`, and tracked by a yaw-rate sliding loop "
       "s_r = e_r + λ ∫e_r with boundary layer and anti-windup. Heading is then the stable internal dynamics of the "
@@ -293,6 +295,15 @@ def write_report(out: Path, results: list[dict], quick: bool, elapsed_s: float, 
     for scn in SCENARIOS:
         for r in _by(results, section="steps", scn=scn):
             w(f"| {scn} | {r['tag']['value']} | {_verdict(r)} | {'<br>'.join(_row(r))} |")
+    w("")
+    for scn in SCENARIOS:
+        pr = _one(results, section="steps", scn=scn, value="printed law, limits, 50 Hz")
+        cp = _one(results, section="steps", scn=scn, value="practical (cp_rate + limits), 50 Hz")
+        if pr and cp and pr["stable"] and cp["stable"]:
+            ticks = pr["duration_s"] * pr["control_rate_hz"]
+            w(f"- {scn}: printed yaw law with limits — yaw-moment sign flips on "
+              f"~{100 * (_worst_ref(pr, 'chatter_tau_r') or 0) / ticks:.0f} % of the {ticks:.0f} ticks; "
+              f"practical — {_n(_worst_ref(cp, 'chatter_tau_r'), '{:.0f}')} full swings in the whole run.")
     w("")
     w("**Practical-preset sensitivity**:\n")
     w("| scenario | parameter | value | result | per follower |")
