@@ -40,6 +40,8 @@ _SCHEMA: dict[str, dict[str, str]] = {
     "physics": {"step_s": "num"},
     "control": {"rate_hz": "num"},
     "disturbance": {"model": "str", "amplitude_n": "num"},
+    "plant": {"state_rate_hz": "num", "cmd_timeout_s": "num", "lockstep_timeout_s": "num",
+              "origin_lat_deg": "num", "origin_lon_deg": "num"},
     "leader": {"id": "int", "path": "str", "x_m": "num", "y_m": "num", "psi_rad": "num", "speed_ms": "num"},
 }
 _LEADER_PATH_KEYS = {"line": set(), "circle": {"radius_m", "turn"}, "waypoints": {"points", "turn_radius_m"}}
@@ -69,6 +71,7 @@ class Scenario:
     leader_path: Any  # StraightLine | Circle | Waypoints
     followers: tuple[FollowerSpec, ...]
     controller: ControllerParams
+    plant: dict  # [plant] section: state rate, command timeout, lockstep timeout, geodetic origin
     raw: dict  # the fully resolved document (for logs and reports)
 
     @property
@@ -185,11 +188,17 @@ def build(doc: dict) -> Scenario:
     raw = copy.deepcopy(doc)
     top = {k: v for k, v in doc.items() if not isinstance(v, (dict, list))}
     _check(top, _SCHEMA[""], "scenario", extra={"preset"})
-    for section in ("vessel", "physics", "control", "disturbance", "leader"):
+    for section in ("vessel", "physics", "control", "disturbance", "plant", "leader"):
         if not isinstance(doc.get(section), dict):
             raise ScenarioError(f"scenario: missing section [{section}]")
-    for section in ("vessel", "physics", "control", "disturbance"):
+    for section in ("vessel", "physics", "control", "disturbance", "plant"):
         _check(doc[section], _SCHEMA[section], section)
+    pl = doc["plant"]
+    for k in ("state_rate_hz", "cmd_timeout_s", "lockstep_timeout_s"):
+        if pl[k] <= 0:
+            raise ScenarioError(f"plant.{k}: must be > 0")
+    if not (-89 <= pl["origin_lat_deg"] <= 89) or not (-180 <= pl["origin_lon_deg"] <= 180):
+        raise ScenarioError("plant.origin_lat_deg/origin_lon_deg: out of range")
     lead = doc["leader"]
     path_kind = lead.get("path")
     if path_kind not in _LEADER_PATH_KEYS:
@@ -271,5 +280,6 @@ def build(doc: dict) -> Scenario:
         name=str(doc["name"]), description=str(doc["description"]), duration_s=float(doc["duration_s"]),
         hull_preset=hp, hull=HULL_PRESETS[hp], physics_step_s=step, control_rate_hz=rate,
         disturbance_model=model, disturbance_amplitude_n=float(doc["disturbance"]["amplitude_n"]),
-        leader_id=int(lead["id"]), leader_path=path, followers=tuple(followers), controller=params, raw=raw,
+        leader_id=int(lead["id"]), leader_path=path, followers=tuple(followers), controller=params,
+        plant={k: float(v) for k, v in doc["plant"].items()}, raw=raw,
     )

@@ -132,3 +132,17 @@ def _check_state(x: np.ndarray) -> str | None:
     if np.any(np.abs(x[:, :2]) > MAX_RANGE_M):
         return f"position beyond {MAX_RANGE_M} m"
     return None
+
+
+def predict_open_loop(scn: Scenario, tau_by_id: dict[int, tuple[float, float]], ticks: int) -> np.ndarray:
+    """Follower states (ticks + 1, N, 6) under constant commands from t = 0, integrated with the
+    same hull model, loads and physics step as ``simulate`` and the plant process."""
+    hull, loads, h = scn.hull, scn.loads(), scn.physics_step_s
+    x = np.array([f.initial.as_tuple() for f in scn.followers], dtype=float)
+    tau = np.array([tau_by_id.get(f.vessel_id, (0.0, 0.0)) for f in scn.followers], dtype=float)
+    out = np.empty((ticks + 1,) + x.shape)
+    out[0] = x
+    for k in range(ticks):
+        x = rk4_step(lambda t, xs: hull_rhs(xs, tau, loads(t, xs), hull), k * h, x, h)
+        out[k + 1] = x
+    return out

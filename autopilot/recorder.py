@@ -1,0 +1,73 @@
+"""MCAP recorder: protobuf channels with embedded schemas, one message per loop per channel.
+
+log_time = wall clock, publish_time = sim time (both ns). Chunks are closed and the file
+flushed at least every ``flush_interval_s`` of wall time, so a ``kill -9`` loses at most that
+much; ``close()`` writes the summary and index (SIGINT/SIGTERM paths must call it).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from mcap.writer import CompressionType, Writer
+
+from autopilot.msgs import file_descriptor_set
+
+
+class McapRecorder:
+    def __init__(self, path: str | Path, flush_interval_s: float = 0.25, profile: str = "usv") -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file = open(self.path, "wb")
+        self._writer = Writer(self._file, chunk_size=256 * 1024, compression=CompressionType.ZSTD)
+        self._writer.start(profile=profile, library="usv-formation-autopilot")
+        self._schemas: dict[str, int] = {}
+        self._channels: dict[str, int] = {}
+        self._seq: dict[int, int] = {}
+        self._flush_interval_s = flush_interval_s
+        self._last_flush = time.monotonic()
+        self.messages = 0
+        self.closed = False
+
+    def _channel(self, topic: str, msg) -> int:
+        ch = self._channels.get(topic)
+        if ch is not None:
+            return ch
+        name = msg.DESCRIPTOR.full_name
+        sid = self._schemas.get(name)
+        if sid is None:
+            sid = self._writer.register_schema(name=name, encoding="protobuf", data=file_descriptor_set(type(msg)))
+            self._schemas[name] = sid
+        ch = self._writer.register_channel(topic=topic, message_encoding="protobuf", schema_id=sid)
+        self._channels[topic] = ch
+        return ch
+
+    def write(self, topic: str, msg, sim_time_ns: int, wall_time_ns: int | None = None) -> None:
+        if self.closed:
+            return
+        ch = self._channel(topic, msg)
+        seq = self._seq.get(ch, 0)
+        self._seq[ch] = seq + 1
+        self._writer.add_message(
+            channel_id=ch,
+            log_time=wall_time_ns if wall_time_ns is not None else time.time_ns(),
+            data=msg.SerializeToString(),
+            publish_time=max(int(sim_time_ns), 0),
+            sequence=seq,
+        )
+        self.messages += 1
+        now = time.monotonic()
+        if now - self._last_flush >= self._flush_interval_s:
+            self._writer.flush()
+            self._last_flush = now
+
+    def add_metadata(self, name: str, data: dict[str, str]) -> None:
+        self._writer.add_metadata(name, {k: str(v) for k, v in data.items()})
+
+    def close(self) -> None:
+        if self.closed:
+            return
+        self.closed = True
+        self._writer.finish()
+        self._file.close()

@@ -1,0 +1,163 @@
+"""Irregular, short-crested waves and their first-order (wave-frequency) loads.
+
+Sea state. JONSWAP spectrum (DNV-RP-C205 sec. 3.5.5; Fossen 2021, Handbook of Marine Craft
+Hydrodynamics and Motion Control, 2nd ed., ch. 10.2), w in rad/s, wp = 2 pi / Tp:
+
+    S_PM(w) = 5/16 Hs^2 wp^4 w^-5 exp(-5/4 (w/wp)^-4)          (modified Pierson-Moskowitz)
+    S_J(w)  = (1 - 0.287 ln gamma) S_PM(w) gamma^exp(-(w - wp)^2 / (2 sigma^2 wp^2)),
+              sigma = 0.07 (w <= wp), 0.09 (w > wp);  gamma = 1 gives S_PM exactly.
+
+Directional spreading D(theta) ~ cos^(2s)(theta - beta0) for |theta - beta0| < 90 deg (s = 1 is
+the ITTC/Fossen 2/pi cos^2), beta0 = ``direction_deg``, the direction the waves travel TOWARD,
+clockwise from north (NED; 0 = waves travelling north, i.e. coming from the south).
+
+Discretisation: n_f frequency bins of width dw on [0.3 wp, 3 wp] times n_d direction bins of width
+dtheta on beta0 +- 90 deg. Every (frequency, direction) component gets its own frequency, drawn
+uniformly inside its bin (so the record does not repeat after 2 pi / dw and the elevation at a
+point is ergodic), and a random phase; both come from ``np.random.default_rng(seed)``. Amplitudes
+a_ij = sqrt(2 S(w_ij) D(theta_j) dw dtheta), then scaled by one factor so that sum a^2 / 2 =
+Hs^2 / 16 exactly (compensates the tail cut off above 3 wp and the approximate JONSWAP
+normalisation). Deep water: k = w^2 / g. Elevation (z up):
+
+    eta(t, x_n, y_e) = sum a cos(w t - k (x_n cos theta + y_e sin theta) + phi).
+
+Loads. Froude-Krylov force of the undisturbed linear wave on a rectangular box L x B x T centred
+at the origin of the body frame (long-wave approximation: no diffraction, no radiation, no
+second-order drift; Faltinsen 1990, Sea Loads on Ships and Offshore Structures, ch. 3; Fossen
+2021 ch. 10.2). With the dynamic pressure p = rho g a e^(kz) cos(theta_0 - k c x_b - k s y_b),
+c = cos(beta_r), s = sin(beta_r), beta_r = theta - psi (wave direction relative to the bow:
+0 = following, 180 deg = head seas, 90 deg = waves travelling to starboard), integrating
+-grad p over the box gives, per component, with F0 = rho g a L B (1 - e^(-kT)),
+S_L = sinc(k c L / 2), S_B = sinc(k s B / 2), sinc(z) = sin z / z, h(z) = 3 (sin z - z cos z) / z^3:
+
+    X = -F0 S_L S_B cos(beta_r) sin(theta_0)
+    Y = -F0 S_L S_B sin(beta_r) sin(theta_0)
+    N =  F0 k sin(2 beta_r) / 24 [L^2 h(k c L/2) S_B - B^2 h(k s B/2) S_L] cos(theta_0)
+
+theta_0 the phase at the vessel's position. For long waves X = -rho g L B T (d eta / d x_b): the
+buoyancy of the displaced box on the wave slope; the yaw moment tends to
+rho g a (1 - e^(-kT)) k L B (L^2 - B^2) / 24 sin(2 beta_r). Loads scale with Hs, with the hull's
+L, B, T, and with heading through beta_r. The box has block coefficient 1, so the loads are an
+upper estimate for a real hull form.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+G_MS2 = 9.81
+RHO_WATER_KGM3 = 1025.0
+OMEGA_RANGE_WP = (0.3, 3.0)
+
+
+def jonswap_spectrum(omega_rads, hs_m: float, tp_s: float, gamma: float = 3.3) -> np.ndarray:
+    """One-sided JONSWAP wave spectrum S(w), m^2 s/rad (formula in the module docstring)."""
+    w = np.asarray(omega_rads, float)
+    wp = 2.0 * np.pi / tp_s
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+        s_pm = 5.0 / 16.0 * hs_m**2 * wp**4 * w**-5.0 * np.exp(-1.25 * (w / wp) ** -4.0)
+    s_pm = np.where(w > 0.0, s_pm, 0.0)
+    if gamma == 1.0:
+        return s_pm
+    sigma = np.where(w <= wp, 0.07, 0.09)
+    peak = gamma ** np.exp(-((w - wp) ** 2) / (2.0 * sigma**2 * wp**2))
+    return (1.0 - 0.287 * np.log(gamma)) * s_pm * peak
+
+
+def _sinc(z):
+    return np.sinc(z / np.pi)  # sin z / z
+
+
+def _h(z):
+    """3 (sin z - z cos z) / z^3, = 1 - z^2/10 + ... near 0."""
+    z = np.asarray(z, float)
+    small = np.abs(z) < 1e-3
+    zs = np.where(small, 1.0, z)
+    return np.where(small, 1.0 - z * z / 10.0, 3.0 * (np.sin(zs) - zs * np.cos(zs)) / zs**3)
+
+
+def _col(v):
+    """Scalar -> float array; per-vessel (N,) -> (N, 1) column for broadcasting over components."""
+    a = np.asarray(v, float)
+    return a[:, None] if a.ndim == 1 else a
+
+
+def froude_krylov_box(t_s: float, x: np.ndarray, amp_m, omega_rads, k_radm, theta_rad, phase_rad,
+                      length_m, beam_m, draft_m, rho_kgm3: float = RHO_WATER_KGM3) -> np.ndarray:
+    """Body-frame Froude-Krylov loads (N, 3) [N, N, N.m] of a sum of regular waves on boxes.
+
+    Components (M,) arrays; x (N, 6) states; length/beam/draft floats or (N,). Formulas in the
+    module docstring.
+    """
+    xn, ye, psi = x[:, 0:1], x[:, 1:2], x[:, 2:3]
+    th0 = omega_rads * t_s - k_radm * (xn * np.cos(theta_rad) + ye * np.sin(theta_rad)) + phase_rad
+    br = theta_rad - psi
+    c, s = np.cos(br), np.sin(br)
+    L, B, T = _col(length_m), _col(beam_m), _col(draft_m)
+    kc, ks = k_radm * c, k_radm * s
+    sl, sb = _sinc(0.5 * kc * L), _sinc(0.5 * ks * B)
+    f0 = rho_kgm3 * G_MS2 * amp_m * L * B * (1.0 - np.exp(-k_radm * T))
+    fs = f0 * sl * sb * np.sin(th0)
+    out = np.empty((x.shape[0], 3))
+    out[:, 0] = -np.sum(fs * c, axis=1)
+    out[:, 1] = -np.sum(fs * s, axis=1)
+    yaw = f0 * k_radm * (2.0 * s * c) / 24.0 * (L**2 * _h(0.5 * kc * L) * sb - B**2 * _h(0.5 * ks * B) * sl)
+    out[:, 2] = np.sum(yaw * np.cos(th0), axis=1)
+    return out
+
+
+class IrregularWaves:
+    """JONSWAP short-crested sea and its Froude-Krylov box loads; loads(t_s, x) -> (N, 3).
+
+    hs_m significant wave height, tp_s peak period, gamma peak enhancement (1 = PM),
+    direction_deg mean direction waves travel TOWARD (clockwise from north), spreading_s the s of
+    cos^(2s), n_frequencies x n_directions components, seed for jitter and phases.
+    length_m, beam_m, draft_m: box hull, floats or (N,) arrays.
+    """
+
+    def __init__(self, hs_m: float, tp_s: float, gamma: float = 3.3, direction_deg: float = 0.0,
+                 spreading_s: float = 1.0, n_frequencies: int = 60, n_directions: int = 7, seed: int = 0,
+                 length_m=32.0, beam_m=8.0, draft_m=1.0):
+        self.hs_m, self.tp_s, self.gamma = float(hs_m), float(tp_s), float(gamma)
+        self.length_m, self.beam_m, self.draft_m = length_m, beam_m, draft_m
+        rng = np.random.default_rng(seed)
+        wp = 2.0 * np.pi / self.tp_s
+        lo, hi = OMEGA_RANGE_WP[0] * wp, OMEGA_RANGE_WP[1] * wp
+        dw = (hi - lo) / n_frequencies
+        w_bin = lo + dw * (np.arange(n_frequencies) + 0.5)
+        beta0 = np.deg2rad(direction_deg)
+        if n_directions == 1:
+            theta_bin, d_weight = np.array([beta0]), np.array([1.0])
+        else:
+            dth = np.pi / n_directions
+            rel = -0.5 * np.pi + dth * (np.arange(n_directions) + 0.5)
+            theta_bin = beta0 + rel
+            d_weight = np.cos(rel) ** (2.0 * spreading_s)
+            d_weight = d_weight / d_weight.sum()  # = D(theta_j) dtheta, sums to 1
+        omega = (w_bin[:, None] + dw * (rng.random((n_frequencies, n_directions)) - 0.5)).ravel()
+        theta = np.broadcast_to(theta_bin, (n_frequencies, n_directions)).ravel()
+        weight = np.broadcast_to(d_weight, (n_frequencies, n_directions)).ravel()
+        amp = np.sqrt(2.0 * jonswap_spectrum(omega, self.hs_m, self.tp_s, self.gamma) * dw * weight)
+        amp *= (self.hs_m / 4.0) / np.sqrt(0.5 * np.sum(amp**2))  # sum a^2/2 = m0 = Hs^2/16
+        keep = amp > 0.0
+        self.amp_m, self.omega_rads, self.theta_rad = amp[keep], omega[keep], theta[keep]
+        self.k_radm = self.omega_rads**2 / G_MS2
+        self.phase_rad = rng.uniform(0.0, 2.0 * np.pi, omega.size)[keep]
+
+    def elevation_m(self, t_s, x_n_m, y_e_m) -> np.ndarray:
+        """Surface elevation eta (m, up) at times/points broadcast together (any shapes)."""
+        t, xn, ye = np.broadcast_arrays(*(np.asarray(a, float) for a in (t_s, x_n_m, y_e_m)))
+        shape = t.shape
+        t, xn, ye = t.reshape(-1, 1), xn.reshape(-1, 1), ye.reshape(-1, 1)
+        out = np.empty(t.shape[0])
+        step = max(1, 2_000_000 // self.amp_m.size)  # bound the (points x components) temporary
+        for i in range(0, t.shape[0], step):
+            sl = slice(i, i + step)
+            ph = (self.omega_rads * t[sl] - self.k_radm * (xn[sl] * np.cos(self.theta_rad)
+                  + ye[sl] * np.sin(self.theta_rad)) + self.phase_rad)
+            out[sl] = np.cos(ph) @ self.amp_m
+        return out.reshape(shape)
+
+    def __call__(self, t_s: float, x: np.ndarray) -> np.ndarray:
+        return froude_krylov_box(t_s, x, self.amp_m, self.omega_rads, self.k_radm, self.theta_rad,
+                                 self.phase_rad, self.length_m, self.beam_m, self.draft_m)

@@ -1,0 +1,185 @@
+"""The plant's core, without transport: N hulls integrated together, commands held (ZOH), stale
+commands zeroed, bad payloads rejected and counted. ``plant_cli`` wraps it in a zenoh process;
+tests drive it directly (injectable transport, STYLE.md 12).
+
+Reads:  ActuatorCommand payloads of ``usv/<id>/cmd`` (``submit``)
+Writes: VesselState per vessel (``state_messages``), EnvironmentLoads, applied commands
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass
+
+import numpy as np
+from google.protobuf.message import DecodeError
+
+from autopilot.geodesy import GeoOrigin
+from autopilot.msgs import SCHEMA_VERSION, ActuatorCommand, CommandMode, EnvironmentLoads, VesselState
+
+from .hull import hull_rhs, rk4_step
+from .scenario import Scenario
+
+# Beyond these a command is a bug, not a thrust: rejected as out of range (the printed law of the
+# paper peaks near 1e7 N and 1e11 N.m, which still passes).
+MAX_ABS_TAU_U_N = 1e9
+MAX_ABS_TAU_R_NM = 1e13
+
+REJECT_REASONS = ("parse", "schema_version", "wrong_id", "unknown_vessel", "non_finite", "out_of_range", "out_of_order")
+
+
+@dataclass(frozen=True)
+class PlantSettings:
+    state_rate_hz: float
+    cmd_timeout_s: float
+    lockstep_timeout_s: float
+    origin: GeoOrigin
+
+    @classmethod
+    def from_scenario(cls, scn: Scenario) -> "PlantSettings":
+        p = scn.plant
+        return cls(p["state_rate_hz"], p["cmd_timeout_s"], p["lockstep_timeout_s"],
+                   GeoOrigin(p["origin_lat_deg"], p["origin_lon_deg"]))
+
+    @property
+    def cmd_timeout_ns(self) -> int:
+        return int(round(self.cmd_timeout_s * 1e9))
+
+
+class PlantCore:
+    def __init__(self, scn: Scenario, settings: PlantSettings) -> None:
+        self.scn = scn
+        self.settings = settings
+        self.h_s = scn.physics_step_s
+        self.h_ns = int(round(self.h_s * 1e9))
+        every = (1.0 / settings.state_rate_hz) / self.h_s
+        if abs(every - round(every)) > 1e-6 or round(every) < 1:
+            raise ValueError(f"plant.state_rate_hz: 1/{settings.state_rate_hz:g} s must be a whole multiple "
+                             f"of physics.step_s = {self.h_s:g} s")
+        self.state_every = int(round(every))
+        self.ids = [f.vessel_id for f in scn.followers]
+        self.index = {vid: i for i, vid in enumerate(self.ids)}
+        self.kinematic_ids = [scn.leader_id]
+        n = len(self.ids)
+        self.x = np.array([f.initial.as_tuple() for f in scn.followers], dtype=float)
+        self.tau = np.zeros((n, 2))  # applied (held) command
+        self.cmd_stamp_ns = np.full(n, -1, dtype=np.int64)  # sim time the held command was accepted
+        self.cmd_seq = [-1] * n
+        self.cmd_state_tick = [-1] * n
+        self.stale = [True] * n  # no command yet: zero thrust
+        self.loads = scn.loads()
+        self.w = self.loads(0.0, self.x)
+        self.tick = 0
+        self.rejected: Counter = Counter()
+        self.stale_events = 0
+        self.seq = 0
+
+    @property
+    def t_ns(self) -> int:
+        return self.tick * self.h_ns
+
+    @property
+    def t_s(self) -> float:
+        return self.tick * self.h_s
+
+    # --- commands ------------------------------------------------------------------------
+    def submit(self, key_vessel_id: int | None, payload: bytes) -> str | None:
+        """Validate and hold one command; returns the reject reason, or None if accepted."""
+        reason = self._validate(key_vessel_id, payload)
+        if reason is not None:
+            self.rejected[reason] += 1
+        return reason
+
+    def _validate(self, key_id, payload):
+        try:
+            cmd = ActuatorCommand.FromString(bytes(payload))
+        except (DecodeError, ValueError, TypeError):
+            return "parse"
+        if cmd.schema_version != SCHEMA_VERSION:
+            return "schema_version"
+        if key_id is None or cmd.vessel_id != key_id:
+            return "wrong_id"
+        i = self.index.get(cmd.vessel_id)
+        if i is None:
+            return "unknown_vessel"
+        if not (math.isfinite(cmd.tau_u_n) and math.isfinite(cmd.tau_r_nm)):
+            return "non_finite"
+        if abs(cmd.tau_u_n) > MAX_ABS_TAU_U_N or abs(cmd.tau_r_nm) > MAX_ABS_TAU_R_NM:
+            return "out_of_range"
+        if cmd.seq <= self.cmd_seq[i]:
+            return "out_of_order"
+        self.cmd_seq[i] = cmd.seq
+        self.cmd_state_tick[i] = cmd.state_tick
+        stop = cmd.mode == CommandMode.COMMAND_MODE_STOP
+        self.tau[i, 0] = 0.0 if stop else cmd.tau_u_n
+        self.tau[i, 1] = 0.0 if stop else cmd.tau_r_nm
+        self.cmd_stamp_ns[i] = self.t_ns
+        self.stale[i] = False
+        return None
+
+    def answered(self, vessel_id: int, tick: int) -> bool:
+        i = self.index.get(vessel_id)
+        return i is not None and self.cmd_state_tick[i] == tick
+
+    def apply_timeouts(self) -> list[int]:
+        """Zero every command older than cmd_timeout; returns the ids that just went stale."""
+        newly = []
+        limit = self.settings.cmd_timeout_ns
+        for i, vid in enumerate(self.ids):
+            if not self.stale[i] and self.t_ns - self.cmd_stamp_ns[i] > limit:
+                self.stale[i] = True
+                self.tau[i] = 0.0
+                self.stale_events += 1
+                newly.append(vid)
+        return newly
+
+    # --- physics -------------------------------------------------------------------------
+    def step(self) -> None:
+        """One RK4 step of every hull with the held commands; loads evaluated inside RK4."""
+        t = self.t_s
+        tau, loads, hull = self.tau, self.loads, self.scn.hull
+        self.x = rk4_step(lambda tt, xs: hull_rhs(xs, tau, loads(tt, xs), hull), t, self.x, self.h_s)
+        self.tick += 1
+        self.w = self.loads(self.t_s, self.x)
+
+    def is_state_tick(self) -> bool:
+        return self.tick % self.state_every == 0
+
+    # --- messages ------------------------------------------------------------------------
+    def state_messages(self, publish: bool = True) -> list[VesselState]:
+        """States of every vessel now; ``publish`` counts a publication (seq + 1)."""
+        if publish:
+            self.seq += 1
+        out = []
+        origin = self.settings.origin
+        for vid in self.kinematic_ids:
+            xs = self.scn.leader_path.state(self.t_s)
+            out.append(self._state(vid, xs, origin, True))
+        for i, vid in enumerate(self.ids):
+            out.append(self._state(vid, self.x[i].tolist(), origin, False))
+        return out
+
+    def _state(self, vid, xs, origin, kinematic):
+        lat, lon = origin.to_geodetic(xs[0], xs[1])
+        return VesselState(
+            schema_version=SCHEMA_VERSION, vessel_id=vid, stamp_ns=self.t_ns, seq=self.seq, tick=self.tick,
+            x_n_m=xs[0], y_e_m=xs[1], psi_rad=math.remainder(xs[2], 2 * math.pi), u_ms=xs[3], v_ms=xs[4],
+            r_rads=xs[5], lat_deg=lat, lon_deg=lon, kinematic=kinematic,
+        )
+
+    def applied_messages(self) -> list[ActuatorCommand]:
+        return [
+            ActuatorCommand(schema_version=SCHEMA_VERSION, vessel_id=vid, stamp_ns=self.t_ns, seq=max(self.cmd_seq[i], 0),
+                            state_tick=max(self.cmd_state_tick[i], 0), tau_u_n=float(self.tau[i, 0]),
+                            tau_r_nm=float(self.tau[i, 1]),
+                            mode=CommandMode.COMMAND_MODE_STOP if self.stale[i] else CommandMode.COMMAND_MODE_FORMATION)
+            for i, vid in enumerate(self.ids)
+        ]
+
+    def load_messages(self) -> list[EnvironmentLoads]:
+        return [
+            EnvironmentLoads(schema_version=SCHEMA_VERSION, vessel_id=vid, stamp_ns=self.t_ns,
+                             d_u_n=float(self.w[i, 0]), d_v_n=float(self.w[i, 1]), d_r_nm=float(self.w[i, 2]))
+            for i, vid in enumerate(self.ids)
+        ]

@@ -1,0 +1,287 @@
+"""``usv-plant``: the SITL plant process — the sea and the hulls, over zenoh.
+
+    usv-plant --scenario NAME|FILE [--preset P] [--set k=v ...] [--zenoh tcp/127.0.0.1:7447]
+              [--connect ENDPOINT ...] [--pacing realtime|lockstep] [--speedup X]
+              [--duration S] [--mcap FILE] [--wait-autopilots N] [--wait-timeout S]
+
+Reads (zenoh):
+  usv/<id>/cmd                 ActuatorCommand, per dynamic vessel (validated, held, timed out)
+  usv/*/alive/autopilot        liveliness of the autopilots (lockstep waits for these)
+Writes (zenoh):
+  usv/<id>/state               VesselState at plant.state_rate_hz (leader: kinematic)
+  sim/clock                    SimClock every physics tick
+  usv/<id>/alive/plant         liveliness token per simulated vessel
+Records (MCAP, every physics tick):
+  usv/<id>/state, usv/<id>/cmd_applied, usv/<id>/loads, plant/tick
+
+Pacing: realtime (deadline t0 + k h / speedup, overruns counted, no catch-up burst) or lockstep
+(after each state publication, wait until every live autopilot has answered that state's tick,
+or lockstep_timeout; then the tick proceeds with the held commands: never a deadlock).
+SIGINT/SIGTERM: the MCAP is closed with its index, zenoh closed, exit 0.
+Exit codes: 0 clean stop, 2 bad arguments or scenario.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import signal
+import sys
+import threading
+import time
+from collections import deque
+from pathlib import Path
+
+from autopilot.msgs import SCHEMA_VERSION, Pacing, PlantTick, SimClock
+
+from .plant import PlantCore, PlantSettings
+from .scenario import ScenarioError, resolve
+
+DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+log = logging.getLogger("usv-plant")
+
+
+def zenoh_config(listen: list[str], connect: list[str]):
+    import zenoh
+
+    c = zenoh.Config()
+    c.insert_json5("mode", '"peer"')
+    c.insert_json5("scouting/multicast/enabled", "false")
+    c.insert_json5("listen/endpoints", json.dumps(listen))
+    if connect:
+        c.insert_json5("connect/endpoints", json.dumps(connect))
+    return c
+
+
+def _vessel_id_of(key: str) -> int | None:
+    parts = key.split("/")
+    try:
+        return int(parts[1]) if len(parts) >= 3 and parts[0] == "usv" else None
+    except ValueError:
+        return None
+
+
+class PlantProcess:
+    def __init__(self, args, scn) -> None:
+        import zenoh
+
+        self.args = args
+        self.core = PlantCore(scn, PlantSettings.from_scenario(scn))
+        self.pacing = Pacing.PACING_LOCKSTEP if args.pacing == "lockstep" else Pacing.PACING_REALTIME
+        self.stop = threading.Event()
+        self.inbox: deque[tuple[str, bytes]] = deque()
+        self.wake = threading.Event()
+        self.alive: set[int] = set()
+        self.alive_lock = threading.Lock()
+        self.session = zenoh.open(zenoh_config([args.zenoh], args.connect))
+        self.tokens = [self.session.liveliness().declare_token(f"usv/{vid}/alive/plant")
+                       for vid in self.core.kinematic_ids + self.core.ids]
+        self.state_pubs = {vid: self.session.declare_publisher(f"usv/{vid}/state")
+                           for vid in self.core.kinematic_ids + self.core.ids}
+        self.clock_pub = self.session.declare_publisher("sim/clock")
+        self.cmd_sub = self.session.declare_subscriber("usv/*/cmd", self._on_cmd)
+        self.alive_sub = self.session.liveliness().declare_subscriber("usv/*/alive/autopilot", self._on_alive,
+                                                                      history=True)
+        from autopilot.recorder import McapRecorder
+
+        self.rec = McapRecorder(args.mcap) if args.mcap else None
+        if self.rec:
+            self.rec.add_metadata("scenario", {"name": scn.name, "pacing": args.pacing, "speedup": args.speedup,
+                                              "physics_step_s": scn.physics_step_s})
+        self.lockstep_timeouts = 0
+        self.overruns = 0
+
+    # zenoh callbacks (zenoh threads): only enqueue
+    def _on_cmd(self, sample) -> None:
+        self.inbox.append((str(sample.key_expr), sample.payload.to_bytes()))
+        self.wake.set()
+
+    def _on_alive(self, sample) -> None:
+        import zenoh
+
+        vid = _vessel_id_of(str(sample.key_expr))
+        if vid is None:
+            return
+        with self.alive_lock:
+            if sample.kind == zenoh.SampleKind.PUT:
+                self.alive.add(vid)
+            else:
+                self.alive.discard(vid)
+        log.info("autopilot %s %s", vid, "alive" if sample.kind == zenoh.SampleKind.PUT else "gone")
+        self.wake.set()
+
+    def _drain(self) -> None:
+        core = self.core
+        while self.inbox:
+            key, payload = self.inbox.popleft()
+            reason = core.submit(_vessel_id_of(key), payload)
+            if reason is not None:
+                n = core.rejected[reason]
+                if n == 1 or n % 100 == 0:
+                    log.warning("dropped command on %s: %s (%d so far for this reason)", key, reason, n)
+
+    def _live_followers(self) -> list[int]:
+        with self.alive_lock:
+            return [vid for vid in self.core.ids if vid in self.alive]
+
+    def wait_for_autopilots(self, n: int, timeout_s: float) -> bool:
+        end = time.monotonic() + timeout_s
+        while len(self._live_followers()) < n and not self.stop.is_set():
+            if time.monotonic() > end:
+                return False
+            time.sleep(0.01)
+        return True
+
+    def _lockstep_wait(self, tick: int) -> int:
+        t0 = time.monotonic_ns()
+        end = time.monotonic() + self.core.settings.lockstep_timeout_s
+        while not self.stop.is_set():
+            self._drain()
+            pending = [vid for vid in self._live_followers() if not self.core.answered(vid, tick)]
+            if not pending:
+                break
+            if time.monotonic() > end:
+                self.lockstep_timeouts += 1
+                log.warning("lockstep tick %d: no answer from %s within %.2f s; proceeding with held commands",
+                            tick, pending, self.core.settings.lockstep_timeout_s)
+                break
+            self.wake.wait(0.002)
+            self.wake.clear()
+        return time.monotonic_ns() - t0
+
+    def run(self) -> int:
+        core, args = self.core, self.args
+        last_tick = int(round(args.duration / core.h_s)) if args.duration else None
+        period_wall_s = core.h_s / args.speedup
+        t0 = time.monotonic()
+        log.info("plant %s: %d dynamic + %d kinematic vessels, physics %.0f Hz, state %.0f Hz, %s",
+                 core.scn.name, len(core.ids), len(core.kinematic_ids), 1 / core.h_s,
+                 core.settings.state_rate_hz, args.pacing)
+        while not self.stop.is_set() and (last_tick is None or core.tick <= last_tick):
+            k = core.tick
+            lateness_ns = 0
+            if self.pacing == Pacing.PACING_REALTIME:
+                deadline = t0 + k * period_wall_s
+                now = time.monotonic()
+                if now < deadline:
+                    self.stop.wait(deadline - now)
+                else:
+                    lateness_ns = int((now - deadline) * 1e9)
+                    if now - deadline > period_wall_s:
+                        self.overruns += 1
+                        # no burst of catch-up ticks: move the time origin instead
+                        t0 += (now - deadline)
+            start = time.monotonic_ns()
+            wall = time.time_ns()
+            self._drain()
+            waited = 0
+            states = None
+            if core.is_state_tick():
+                states = core.state_messages()
+                for m in states:
+                    self.state_pubs[m.vessel_id].put(m.SerializeToString())
+                if self.pacing == Pacing.PACING_LOCKSTEP:
+                    waited = self._lockstep_wait(k)
+            for vid in core.apply_timeouts():
+                log.warning("vessel %d: command older than %.2f s, thrust and torque zeroed", vid,
+                            core.settings.cmd_timeout_s)
+            clock = SimClock(schema_version=SCHEMA_VERSION, stamp_ns=core.t_ns, tick=k, physics_step_ns=core.h_ns,
+                             pacing=self.pacing, speedup=args.speedup)
+            self.clock_pub.put(clock.SerializeToString())
+            if self.rec:
+                self._record(states, wall)
+            t_sim = core.t_ns
+            core.step()
+            if self.rec:
+                n_stale = sum(core.stale)
+                self.rec.write("plant/tick", PlantTick(
+                    schema_version=SCHEMA_VERSION, stamp_ns=t_sim, tick=k, wall_ns=wall, lateness_ns=lateness_ns,
+                    compute_ns=time.monotonic_ns() - start - waited, waited_ns=waited,
+                    commands_fresh=len(core.ids) - n_stale, commands_stale=n_stale,
+                    lockstep_timeouts=self.lockstep_timeouts, rejected_total=sum(core.rejected.values()),
+                ), t_sim, wall)
+        return 0
+
+    def _record(self, states, wall) -> None:
+        core, rec = self.core, self.rec
+        t = core.t_ns
+        for m in states if states is not None else core.state_messages(publish=False):
+            rec.write(f"usv/{m.vessel_id}/state", m, t, wall)
+        for m in core.applied_messages():
+            rec.write(f"usv/{m.vessel_id}/cmd_applied", m, t, wall)
+        for m in core.load_messages():
+            rec.write(f"usv/{m.vessel_id}/loads", m, t, wall)
+
+    def close(self) -> None:
+        core = self.core
+        if self.rec:
+            self.rec.add_metadata("counters", {
+                "ticks": core.tick, "stale_events": core.stale_events, "lockstep_timeouts": self.lockstep_timeouts,
+                "overruns": self.overruns, **{f"rejected_{k}": v for k, v in core.rejected.items()}})
+            self.rec.close()
+        for obj in [self.cmd_sub, self.alive_sub, *self.tokens]:
+            try:
+                obj.undeclare()
+            except Exception:  # noqa: BLE001 - shutting down anyway
+                pass
+        self.session.close()
+        log.info("stopped at tick %d (t = %.2f s): stale events %d, lockstep timeouts %d, overruns %d, rejected %s",
+                 core.tick, core.t_s, core.stale_events, self.lockstep_timeouts, self.overruns,
+                 dict(core.rejected) or "none")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="usv-plant", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--scenario", required=True, help="built-in name or TOML file")
+    ap.add_argument("--preset", default=None, help="preset table of the scenario (default: practical, when present)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--zenoh", default=DEFAULT_ENDPOINT, help=f"endpoint to listen on (default {DEFAULT_ENDPOINT})")
+    ap.add_argument("--connect", action="append", default=[], help="zenoh endpoint to connect to (repeatable)")
+    ap.add_argument("--pacing", choices=("realtime", "lockstep"), default="realtime")
+    ap.add_argument("--speedup", type=float, default=1.0, help="realtime: sim seconds per wall second")
+    ap.add_argument("--duration", type=float, default=None, help="sim seconds to run (default: until SIGINT)")
+    ap.add_argument("--mcap", default=None, help="record every physics tick to this MCAP file")
+    ap.add_argument("--wait-autopilots", type=int, default=0, help="before tick 0, wait for N live autopilots")
+    ap.add_argument("--wait-timeout", type=float, default=30.0)
+    ap.add_argument("--log-level", default="INFO")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr,
+                        format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    if not (args.speedup > 0):
+        print("usv-plant: error: --speedup must be > 0", file=sys.stderr)
+        return 2
+    try:
+        from .scenario import load_document
+
+        preset = args.preset
+        if preset is None and "practical" in load_document(args.scenario).get("presets", {}):
+            preset = "practical"  # the plant serves the autopilots, which run the practical preset
+        scn = resolve(args.scenario, preset, args.set)
+        proc = PlantProcess(args, scn)
+    except (ScenarioError, ValueError) as exc:
+        print(f"usv-plant: error: {exc}", file=sys.stderr)
+        return 2
+
+    def on_signal(signum, frame):
+        proc.stop.set()
+        proc.wake.set()
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    try:
+        if args.wait_autopilots and not proc.wait_for_autopilots(args.wait_autopilots, args.wait_timeout):
+            log.error("only %d of %d autopilots alive after %.0f s", len(proc._live_followers()),
+                      args.wait_autopilots, args.wait_timeout)
+        print("ready", flush=True)
+        return proc.run()
+    finally:
+        proc.close()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

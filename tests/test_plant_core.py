@@ -1,0 +1,99 @@
+"""PlantCore without transport: validation reasons, hold, timeout, geodesy, messages."""
+
+import math
+
+import numpy as np
+import pytest
+
+from autopilot.geodesy import GeoOrigin
+from autopilot.msgs import SCHEMA_VERSION, ActuatorCommand, CommandMode
+from sitl_plant.plant import PlantCore, PlantSettings
+from sitl_plant.scenario import resolve
+from sitl_plant.sim import predict_open_loop
+
+
+def core(**plant):
+    scn = resolve("paper-line", "practical", [f"plant.{k}={v}" for k, v in plant.items()])
+    return PlantCore(scn, PlantSettings.from_scenario(scn))
+
+
+def cmd(**kw):
+    base = dict(schema_version=SCHEMA_VERSION, vessel_id=2, seq=1, tau_u_n=1e4, tau_r_nm=2e5)
+    base.update(kw)
+    return ActuatorCommand(**base).SerializeToString()
+
+
+@pytest.mark.parametrize("key, payload, reason", [
+    (2, b"\x08\x96\x01\xff\xff\xff\xff", "parse"),
+    (2, cmd(schema_version=2), "schema_version"),
+    (2, cmd(vessel_id=3), "wrong_id"),
+    (None, cmd(), "wrong_id"),
+    (9, cmd(vessel_id=9), "unknown_vessel"),
+    (2, cmd(tau_u_n=math.nan), "non_finite"),
+    (2, cmd(tau_r_nm=-math.inf), "non_finite"),
+    (2, cmd(tau_u_n=2e9), "out_of_range"),
+])
+def test_rejects_with_reason_and_holds_previous(key, payload, reason):
+    c = core()
+    assert c.submit(2, cmd(seq=1)) is None
+    assert c.submit(key, payload) == reason
+    assert c.rejected[reason] == 1
+    np.testing.assert_array_equal(c.tau[0], [1e4, 2e5])  # the good command is still held
+
+
+def test_out_of_order_and_stop_mode():
+    c = core()
+    assert c.submit(2, cmd(seq=5)) is None
+    assert c.submit(2, cmd(seq=5, tau_u_n=9.0)) == "out_of_order"
+    assert c.submit(2, cmd(seq=6, mode=CommandMode.COMMAND_MODE_STOP)) is None
+    np.testing.assert_array_equal(c.tau[0], [0.0, 0.0])
+
+
+def test_timeout_zeroes_once_and_counts():
+    c = core(cmd_timeout_s=0.1)
+    c.submit(2, cmd())
+    zeroed = []
+    for _ in range(30):  # 0.3 s at 100 Hz
+        zeroed += c.apply_timeouts()
+        c.step()
+    assert zeroed == [2] and c.stale_events == 1
+    assert np.all(c.tau[0] == 0.0) and c.stale[0] and c.stale[1]
+
+
+def test_steps_match_open_loop_prediction_exactly():
+    c = core(cmd_timeout_s=100)
+    c.submit(2, cmd(tau_u_n=5e4, tau_r_nm=1e6))
+    c.submit(3, cmd(vessel_id=3, tau_u_n=3e4, tau_r_nm=-5e5))
+    for _ in range(300):
+        c.step()
+    pred = predict_open_loop(c.scn, {2: (5e4, 1e6), 3: (3e4, -5e5)}, 300)
+    np.testing.assert_array_equal(c.x, pred[-1])
+
+
+def test_state_messages_carry_geodesy_and_kinematic_leader():
+    c = core()
+    msgs = c.state_messages()
+    assert [m.vessel_id for m in msgs] == [1, 2, 3]
+    assert msgs[0].kinematic and not msgs[1].kinematic
+    lat, lon = c.settings.origin.to_geodetic(msgs[1].x_n_m, msgs[1].y_e_m)
+    assert (msgs[1].lat_deg, msgs[1].lon_deg) == (lat, lon)
+    assert all(m.seq == 1 for m in msgs)
+    assert c.state_messages(publish=False)[0].seq == 1
+
+
+def test_state_rate_must_divide_physics_rate():
+    with pytest.raises(ValueError, match="state_rate_hz"):
+        core(state_rate_hz=30)
+
+
+def test_geodesy_round_trip_and_scale():
+    o = GeoOrigin(59.437, 10.479)
+    lat, lon = o.to_geodetic(1000.0, 0.0)
+    assert abs((lat - 59.437) * 111_900 - 1000.0) < 5.0  # ~111.9 km per degree of latitude at 59.4 N
+    lat, lon = o.to_geodetic(0.0, 1000.0)
+    assert abs((lon - 10.479) * 111_320 * math.cos(math.radians(59.437)) - 1000.0) < 10.0
+    for x, y in [(0, 0), (123.4, -567.8), (-2500.0, 2500.0)]:
+        xx, yy = o.to_local(*o.to_geodetic(x, y))
+        assert abs(xx - x) < 1e-6 and abs(yy - y) < 1e-6
+    with pytest.raises(ValueError):
+        GeoOrigin(95.0, 0.0)
