@@ -1,0 +1,106 @@
+"""Benchmark of the plant: physics step cost per vessel vs N, and the state-publish rate.
+
+Not a test: prints figures (medians over repeats; ratios against N = 1 in the same run).
+
+    .venv/bin/python tests/benchmarks/bench_plant.py
+
+- step: PlantCore.step (RK4 of eq. (1) for all N hulls + the paper's loads), us per vessel;
+- publish: VesselState build + serialize + zenoh put over loopback TCP to a subscriber in a
+  second session, messages per second sustained, and the share received.
+"""
+
+from __future__ import annotations
+
+import copy
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: shared test helpers
+from plantproc import free_port  # noqa: E402
+from sitl_plant.plant import PlantCore, PlantSettings
+from sitl_plant.scenario import build, load_document
+
+
+def make_core(n: int) -> PlantCore:
+    doc = load_document("paper-line")
+    presets = doc.pop("presets")
+    doc = copy.deepcopy(doc)
+    for k, v in presets["practical"].items():
+        if isinstance(v, dict):
+            doc[k].update(v)
+    f0 = doc["followers"][0]
+    doc["followers"] = [dict(f0, id=10 + i, x_m=float(i % 100) * 10.0, y_m=float(i // 100) * 10.0) for i in range(n)]
+    scn = build(doc)
+    core = PlantCore(scn, PlantSettings.from_scenario(scn))
+    for i, vid in enumerate(core.ids):
+        core.tau[i] = (5e4, 1e6)
+    return core
+
+
+def bench_step(n: int) -> float:
+    core = make_core(n)
+    steps = max(20, min(1000, 100000 // n))
+    samples = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            core.step()
+        samples.append((time.perf_counter() - t0) / steps / n * 1e6)
+    return statistics.median(samples)
+
+
+def bench_publish(n: int, port: int, seconds: float = 2.0) -> tuple[float, float]:
+    import json
+
+    import zenoh
+
+    def cfg(listen, connect=None):
+        c = zenoh.Config()
+        c.insert_json5("mode", '"peer"')
+        c.insert_json5("scouting/multicast/enabled", "false")
+        c.insert_json5("listen/endpoints", json.dumps(listen))
+        if connect:
+            c.insert_json5("connect/endpoints", json.dumps(connect))
+        return c
+
+    a = zenoh.open(cfg([f"tcp/127.0.0.1:{port}"]))
+    b = zenoh.open(cfg(["tcp/127.0.0.1:0"], [f"tcp/127.0.0.1:{port}"]))
+    got = [0]
+    sub = b.declare_subscriber("usv/*/state", lambda s: got.__setitem__(0, got[0] + 1))
+    core = make_core(n)
+    pubs = {vid: a.declare_publisher(f"usv/{vid}/state") for vid in core.kinematic_ids + core.ids}
+    time.sleep(0.5)
+    sent = 0
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        for m in core.state_messages():
+            pubs[m.vessel_id].put(m.SerializeToString())
+            sent += 1
+    el = time.perf_counter() - t0
+    time.sleep(0.5)
+    sub.undeclare()
+    b.close()
+    a.close()
+    return sent / el, got[0] / max(sent, 1)
+
+
+def main() -> None:
+    print("plant step (RK4, paper hull + loads), us per vessel")
+    print(f"{'N':>6s} {'us/vessel':>10s} {'vs N=1':>8s}")
+    base = None
+    for n in (1, 10, 100, 1000, 10000):
+        us = bench_step(n)
+        base = base or us
+        print(f"{n:6d} {us:10.3f} {base / us:7.1f}x")
+    print()
+    print("state publication (build + serialize + zenoh put, loopback TCP, one subscriber)")
+    print(f"{'N':>6s} {'states/s':>10s} {'ticks/s':>9s} {'received':>9s}")
+    for n in (1, 10, 100, 1000):
+        rate, share = bench_publish(n, free_port())
+        print(f"{n:6d} {rate:10.0f} {rate / (n + 1):9.1f} {share:8.1%}")
+
+
+if __name__ == "__main__":
+    main()
