@@ -24,7 +24,9 @@ from typing import Any
 from autopilot.control.geometry import Geometry, VesselState
 from autopilot.control.params import PARAM_TABLE, ControllerParams, ParamError
 
-from .disturbance import NoLoads, PaperDisturbance
+from .environment import SCHEMA as ENV_SCHEMA
+from .environment import VesselGeometry, build_loads
+from .environment import validate as validate_environment
 from .hull import HULL_PRESETS, HullParams
 from .paths import Circle, StraightLine, Waypoints
 
@@ -36,7 +38,8 @@ class ScenarioError(ValueError):
 # Required keys and their kinds, per section. "num" = finite int/float.
 _SCHEMA: dict[str, dict[str, str]] = {
     "": {"name": "str", "description": "str", "duration_s": "num"},
-    "vessel": {"preset": "str"},
+    "vessel": {"preset": "str", "length_m": "num", "beam_m": "num", "draft_m": "num",
+               "frontal_area_m2": "num", "lateral_area_m2": "num"},
     "physics": {"step_s": "num"},
     "control": {"rate_hz": "num"},
     "disturbance": {"model": "str", "amplitude_n": "num"},
@@ -67,6 +70,8 @@ class Scenario:
     control_rate_hz: float
     disturbance_model: str
     disturbance_amplitude_n: float
+    geometry: VesselGeometry
+    environment: dict  # waves / wind / current tables (paper disturbance from [disturbance])
     leader_id: int
     leader_path: Any  # StraightLine | Circle | Waypoints
     followers: tuple[FollowerSpec, ...]
@@ -82,10 +87,14 @@ class Scenario:
     def physics_per_tick(self) -> int:
         return int(round(self.control_period_s / self.physics_step_s))
 
+    def environment_config(self) -> dict:
+        cfg = {"paper": {"enabled": self.disturbance_model == "paper", "amplitude_n": self.disturbance_amplitude_n}}
+        cfg.update(self.environment)
+        return cfg
+
     def loads(self):
-        if self.disturbance_model == "paper":
-            return PaperDisturbance(self.disturbance_amplitude_n)
-        return NoLoads()
+        """The sum of the configured environmental loads, ``loads(t_s, x) -> (N, 3)`` body frame."""
+        return build_loads(self.environment_config(), self.hull, self.geometry, len(self.followers))
 
 
 def builtin_names() -> list[str]:
@@ -224,6 +233,29 @@ def build(doc: dict) -> Scenario:
     model = doc["disturbance"]["model"]
     if model not in ("paper", "none"):
         raise ScenarioError(f"disturbance.model: {model!r} is not one of paper, none")
+    v = doc["vessel"]
+    for k in ("length_m", "beam_m", "draft_m", "frontal_area_m2", "lateral_area_m2"):
+        if not v[k] > 0:
+            raise ScenarioError(f"vessel.{k}: must be > 0")
+    geometry = VesselGeometry(float(v["length_m"]), float(v["beam_m"]), float(v["frontal_area_m2"]),
+                              float(v["lateral_area_m2"]), float(v["draft_m"]))
+    env = doc.get("environment")
+    if not isinstance(env, dict):
+        raise ScenarioError("scenario: missing section [environment] (tables waves, wind, current)")
+    for sec in env:
+        if sec not in ("waves", "wind", "current"):
+            raise ScenarioError(f"environment.{sec}: unknown table (waves, wind, current)")
+    for sec in ("waves", "wind", "current"):
+        table = env.get(sec)
+        if not isinstance(table, dict):
+            raise ScenarioError(f"environment: missing table [environment.{sec}]")
+        missing = [k for k in ENV_SCHEMA[sec] if k not in table]
+        if missing:
+            raise ScenarioError(f"environment.{sec}: every field must be explicit; missing {', '.join(missing)}")
+    try:
+        validate_environment({"paper": {"amplitude_n": float(doc["disturbance"]["amplitude_n"])}, **env})
+    except ValueError as exc:
+        raise ScenarioError(f"environment.{exc}") from None
 
     speed = float(lead["speed_ms"])
     if speed < 0:
@@ -280,6 +312,7 @@ def build(doc: dict) -> Scenario:
         name=str(doc["name"]), description=str(doc["description"]), duration_s=float(doc["duration_s"]),
         hull_preset=hp, hull=HULL_PRESETS[hp], physics_step_s=step, control_rate_hz=rate,
         disturbance_model=model, disturbance_amplitude_n=float(doc["disturbance"]["amplitude_n"]),
+        geometry=geometry, environment={k: dict(v) for k, v in env.items()},
         leader_id=int(lead["id"]), leader_path=path, followers=tuple(followers), controller=params,
         plant={k: float(v) for k, v in doc["plant"].items()}, raw=raw,
     )

@@ -90,3 +90,16 @@ def test_finer_physics_step_agrees():
     assert a.stable and b.stable
     err = np.max(np.abs(a.state[:, :, :2] - b.state[:, :, :2]))
     assert err < 5e-3, err
+
+
+def test_sea_state_scenario_holds_formation_in_waves_wind_current():
+    scn = resolve("sea-state", None, ["duration_s=60"])
+    assert all(scn.environment[k]["enabled"] for k in ("waves", "wind", "current"))
+    res = simulate(scn)
+    m = run_metrics(res, scn, "practical")
+    assert m["stable"]
+    loads = res.loads[:, 0, :]
+    assert np.std(loads[:, 1]) > 1e4, "waves make the sway load vary by more than the paper's disturbance"
+    for v in m["vessels"].values():
+        assert v["settle_distance_s"] is not None and v["rms_distance_m"] < 0.5
+    assert np.max(np.abs(res.tau[:, :, 0])) <= 2e5 and np.max(np.abs(res.tau[:, :, 1])) <= 1e7

@@ -23,10 +23,10 @@ def _states(msgs, vid):
     return np.array([[s.x_n_m, s.y_e_m, s.psi_rad, s.u_ms, s.v_ms, s.r_rads] for s in out]), out
 
 
-def _lockstep_run(tmp_path, name, duration_s):
+def _lockstep_run(tmp_path, name, duration_s, scenario="paper-line"):
     port = free_port()
     mcap = tmp_path / f"{name}.mcap"
-    plant = start_plant(port, "--scenario", "paper-line", "--pacing", "lockstep", "--duration", str(duration_s),
+    plant = start_plant(port, "--scenario", scenario, "--pacing", "lockstep", "--duration", str(duration_s),
                         "--mcap", str(mcap), "--wait-autopilots", "2", ready=False)
     pubs = [start_publisher(port, vid, "--lockstep", "--tau-u", str(tu), "--tau-r", str(tr)) for vid, (tu, tr) in TAU.items()]
     t0 = time.monotonic()
@@ -78,6 +78,23 @@ def test_lockstep_constant_commands_match_in_process_prediction(tmp_path):
         rel = np.max(np.abs(diff) / scale)
         assert rel < 1e-6, (vid, rel)
         assert np.max(np.abs(got[:, :2] - got[0, :2])) > 10.0, "the hull actually moved"
+
+
+def test_plant_applies_sea_loads_as_the_in_process_model(tmp_path):
+    """Waves, wind and current in the plant process: same trajectory and loads as predicted."""
+    from autopilot.msgs import EnvironmentLoads
+
+    mcap, _, _ = _lockstep_run(tmp_path, "sea", 5.0, scenario="sea-state")
+    msgs, _ = read_mcap(mcap)
+    scn = resolve("sea-state")
+    pred = predict_open_loop(scn, TAU, 500)
+    got, raw = _states(msgs, 2)
+    ticks = np.array([m.tick for m in raw])
+    np.testing.assert_allclose(got[:, :2], pred[ticks, 0, :2], rtol=1e-9, atol=1e-9)
+    loads = [EnvironmentLoads.FromString(d) for t, _, d in msgs if t == "usv/2/loads"]
+    w = scn.loads()(0.0, pred[0])
+    assert loads[0].d_v_n == pytest.approx(w[0, 1], rel=1e-12)
+    assert np.std([m.d_u_n for m in loads]) > 1e3
 
 
 def test_lockstep_60s_faster_than_real_time_and_bit_for_bit(tmp_path):

@@ -65,3 +65,17 @@ def test_missing_parameter_is_an_error(tmp_path):
         resolve("no-such-scenario")
     with pytest.raises(ScenarioError, match="preset"):
         resolve("paper-line", "fast")
+
+
+def test_environment_tables_explicit_and_validated(tmp_path):
+    with pytest.raises(ScenarioError, match="environment.waves.hs_m"):
+        resolve("paper-line", None, ["environment.waves.hs_m=-1"])
+    with pytest.raises(ScenarioError, match="vessel.beam_m"):
+        resolve("paper-line", None, ["vessel.beam_m=0"])
+    text = (load_document.__globals__["resources"].files("sitl_plant") / "scenarios" / "paper-line.toml").read_text()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace("gust_std_ms = 0.0", ""))
+    with pytest.raises(ScenarioError, match="gust_std_ms"):
+        resolve(str(bad))
+    scn = resolve("paper-line", "practical")
+    assert not any(scn.environment[k]["enabled"] for k in ("waves", "wind", "current"))

@@ -21,10 +21,11 @@ normalisation). Deep water: k = w^2 / g. Elevation (z up):
 
     eta(t, x_n, y_e) = sum a cos(w t - k (x_n cos theta + y_e sin theta) + phi).
 
-Loads. Froude-Krylov force of the undisturbed linear wave on a rectangular box L x B x T centred
-at the origin of the body frame (long-wave approximation: no diffraction, no radiation, no
-second-order drift; Faltinsen 1990, Sea Loads on Ships and Offshore Structures, ch. 3; Fossen
-2021 ch. 10.2). With the dynamic pressure p = rho g a e^(kz) cos(theta_0 - k c x_b - k s y_b),
+Loads. Froude-Krylov force: the pressure of the undisturbed linear wave integrated exactly over a
+rectangular box L x B x T centred at the origin of the body frame. Neglecting diffraction and
+radiation is the long-wave approximation (wavelength >> B); there is no second-order (mean drift)
+force (Faltinsen 1990, Sea Loads on Ships and Offshore Structures, Froude-Kriloff force and
+long-wave approximation; Fossen 2021 ch. 10.2). With the dynamic pressure p = rho g a e^(kz) cos(theta_0 - k c x_b - k s y_b),
 c = cos(beta_r), s = sin(beta_r), beta_r = theta - psi (wave direction relative to the bow:
 0 = following, 180 deg = head seas, 90 deg = waves travelling to starboard), integrating
 -grad p over the box gives, per component, with F0 = rho g a L B (1 - e^(-kT)),
@@ -38,7 +39,10 @@ theta_0 the phase at the vessel's position. For long waves X = -rho g L B T (d e
 buoyancy of the displaced box on the wave slope; the yaw moment tends to
 rho g a (1 - e^(-kT)) k L B (L^2 - B^2) / 24 sin(2 beta_r). Loads scale with Hs, with the hull's
 L, B, T, and with heading through beta_r. The box has block coefficient 1, so the loads are an
-upper estimate for a real hull form.
+upper estimate for a real hull form. They are zero-mean, at wave frequency, and large: for the
+paper hull in Hs = 1.5 m, Tp = 7 s, rms surge ~50 kN in head seas and rms sway ~75 kN in beam seas
+(the paper's disturbance is 4 kN). Cost: O(N x n_f x n_d) per call, ~0.3 ms for 3 vessels x 420
+components, ~0.1 s for 1000 vessels.
 """
 
 from __future__ import annotations
@@ -64,16 +68,15 @@ def jonswap_spectrum(omega_rads, hs_m: float, tp_s: float, gamma: float = 3.3) -
     return (1.0 - 0.287 * np.log(gamma)) * s_pm * peak
 
 
-def _sinc(z):
-    return np.sinc(z / np.pi)  # sin z / z
-
-
-def _h(z):
-    """3 (sin z - z cos z) / z^3, = 1 - z^2/10 + ... near 0."""
-    z = np.asarray(z, float)
-    small = np.abs(z) < 1e-3
+def _sinc_h(z):
+    """(sin z / z, 3 (sin z - z cos z) / z^3), both 1 at z = 0 (series below |z| = 1e-2)."""
+    small = np.abs(z) < 1e-2
     zs = np.where(small, 1.0, z)
-    return np.where(small, 1.0 - z * z / 10.0, 3.0 * (np.sin(zs) - zs * np.cos(zs)) / zs**3)
+    sn, cs = np.sin(zs), np.cos(zs)
+    z2 = z * z
+    sinc = np.where(small, 1.0 - z2 / 6.0, sn / zs)
+    h = np.where(small, 1.0 - z2 / 10.0, 3.0 * (sn - zs * cs) / zs**3)
+    return sinc, h
 
 
 def _col(v):
@@ -89,19 +92,24 @@ def froude_krylov_box(t_s: float, x: np.ndarray, amp_m, omega_rads, k_radm, thet
     Components (M,) arrays; x (N, 6) states; length/beam/draft floats or (N,). Formulas in the
     module docstring.
     """
-    xn, ye, psi = x[:, 0:1], x[:, 1:2], x[:, 2:3]
-    th0 = omega_rads * t_s - k_radm * (xn * np.cos(theta_rad) + ye * np.sin(theta_rad)) + phase_rad
-    br = theta_rad - psi
-    c, s = np.cos(br), np.sin(br)
     L, B, T = _col(length_m), _col(beam_m), _col(draft_m)
-    kc, ks = k_radm * c, k_radm * s
-    sl, sb = _sinc(0.5 * kc * L), _sinc(0.5 * ks * B)
     f0 = rho_kgm3 * G_MS2 * amp_m * L * B * (1.0 - np.exp(-k_radm * T))
+    ct, st = np.cos(theta_rad), np.sin(theta_rad)
+    return _fk_loads(t_s, x, f0, omega_rads, phase_rad, k_radm, ct, st, L, B)
+
+
+def _fk_loads(t_s, x, f0, omega, phase, k, ct, st, L, B):
+    """froude_krylov_box with the state-independent parts precomputed (ct, st = cos, sin theta)."""
+    th0 = omega * t_s + phase - (x[:, 0:1] * (k * ct) + x[:, 1:2] * (k * st))
+    cp, sp = np.cos(x[:, 2:3]), np.sin(x[:, 2:3])
+    c, s = ct * cp + st * sp, st * cp - ct * sp  # cos, sin(theta - psi)
+    zl, zb = (0.5 * L) * k * c, (0.5 * B) * k * s
+    (sl, hl), (sb, hb) = _sinc_h(zl), _sinc_h(zb)
     fs = f0 * sl * sb * np.sin(th0)
     out = np.empty((x.shape[0], 3))
     out[:, 0] = -np.sum(fs * c, axis=1)
     out[:, 1] = -np.sum(fs * s, axis=1)
-    yaw = f0 * k_radm * (2.0 * s * c) / 24.0 * (L**2 * _h(0.5 * kc * L) * sb - B**2 * _h(0.5 * ks * B) * sl)
+    yaw = (f0 * k / 12.0) * (s * c) * (L**2 * hl * sb - B**2 * hb * sl)
     out[:, 2] = np.sum(yaw * np.cos(th0), axis=1)
     return out
 
@@ -111,7 +119,8 @@ class IrregularWaves:
 
     hs_m significant wave height, tp_s peak period, gamma peak enhancement (1 = PM),
     direction_deg mean direction waves travel TOWARD (clockwise from north), spreading_s the s of
-    cos^(2s), n_frequencies x n_directions components, seed for jitter and phases.
+    cos^(2s), n_frequencies x n_directions components (n_directions = 1: long-crested, all
+    energy at direction_deg), seed for the frequency jitter and the phases.
     length_m, beam_m, draft_m: box hull, floats or (N,) arrays.
     """
 
@@ -143,6 +152,10 @@ class IrregularWaves:
         self.amp_m, self.omega_rads, self.theta_rad = amp[keep], omega[keep], theta[keep]
         self.k_radm = self.omega_rads**2 / G_MS2
         self.phase_rad = rng.uniform(0.0, 2.0 * np.pi, omega.size)[keep]
+        L, B, T = _col(length_m), _col(beam_m), _col(draft_m)
+        f0 = RHO_WATER_KGM3 * G_MS2 * self.amp_m * L * B * (1.0 - np.exp(-self.k_radm * T))
+        ct, st = np.cos(self.theta_rad), np.sin(self.theta_rad)
+        self._fk = (f0, self.omega_rads, self.phase_rad, self.k_radm, ct, st, L, B)
 
     def elevation_m(self, t_s, x_n_m, y_e_m) -> np.ndarray:
         """Surface elevation eta (m, up) at times/points broadcast together (any shapes)."""
@@ -159,5 +172,4 @@ class IrregularWaves:
         return out.reshape(shape)
 
     def __call__(self, t_s: float, x: np.ndarray) -> np.ndarray:
-        return froude_krylov_box(t_s, x, self.amp_m, self.omega_rads, self.k_radm, self.theta_rad,
-                                 self.phase_rad, self.length_m, self.beam_m, self.draft_m)
+        return _fk_loads(t_s, x, *self._fk)
