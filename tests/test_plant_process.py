@@ -51,8 +51,8 @@ def test_state_topic_at_configured_rate(tmp_path):
         sub.undeclare()
     finally:
         s.close()
-        rc, err = stop(plant)
-    assert rc == 0, err
+        rc, err = stop(plant, signal.SIGTERM)
+    assert rc == 0, err  # SIGTERM is a clean stop too
     rate = (len(got) - 1) / (got[-1][0] - got[0][0])
     assert 45.0 <= rate <= 55.0, rate  # plant.state_rate_hz = 50 in paper-line
     st = [VesselState.FromString(b) for _, b in got]
