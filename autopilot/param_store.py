@@ -1,0 +1,189 @@
+"""Persistent parameter store with MAVLink value encoding.
+
+One table (``autopilot.control.params.PARAM_TABLE`` plus the vehicle rows of
+``VEHICLE_PARAM_TABLE``) drives validation, the MAVLink PARAM protocol and persistence.
+
+- ``set(name, value)`` validates (range, NaN, type) and raises ``ParamError`` naming the
+  parameter; an accepted value is written to disk atomically (temp file + fsync + rename), so it
+  survives a restart and a crash never leaves a half-written file.
+- MAVLink carries every value in a float32 ``param_value``. Integer and enum rows are
+  ``MAV_PARAM_TYPE_INT32``: with ``C_CAST`` encoding (ArduPilot / MAVProxy) the float holds the
+  integer's value; with ``BYTEWISE`` (PX4 / MAVSDK) it holds the integer's bytes. The vehicle
+  advertises one in AUTOPILOT_VERSION; ``encode``/``decode`` implement both. C_CAST is exact only
+  for |value| <= 2**24 (float32 mantissa): every integer row of the table stays far below that.
+"""
+
+from __future__ import annotations
+
+import enum
+import json
+import math
+import os
+import struct
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from autopilot.control.params import PARAM_TABLE, ControllerParams, ParamError, ParamSpec
+
+MAV_PARAM_TYPE_INT32 = 6
+MAV_PARAM_TYPE_REAL32 = 9
+
+
+class ParamEncoding(enum.Enum):
+    C_CAST = "c_cast"
+    BYTEWISE = "bytewise"
+
+
+class LeaderLostAction(enum.IntEnum):
+    """What a follower does when the leader's data is older than FS_LEAD_TMO_S."""
+
+    HOLD = 0  # hold position (station keeping)
+    STOP = 1  # zero thrust and torque
+    CONTINUE = 2  # follow the last leader motion for FS_GRACE_S, then HOLD
+
+
+def _f(name, default, unit, lo, hi, description):
+    return ParamSpec(name, float, default, unit, lo, hi, description)
+
+
+VEHICLE_PARAM_TABLE: tuple[ParamSpec, ...] = (
+    ParamSpec("FOLL_SYSID", int, 1, "", 1, 255, "MAVLink sysid of the vessel to follow (leader, or another follower)"),
+    _f("FORM_DIST_M", 5.0, "m", 0.0, 1000.0, "formation slot: distance l_d of the control point from the leader"),
+    _f("FORM_ANG_DEG", 90.0, "deg", -180.0, 180.0, "formation slot: angle phi_d from the leader's heading (+90 starboard)"),
+    _f("FS_LEAD_TMO_S", 1.0, "s", 0.05, 60.0, "leader data older than this -> failsafe action"),
+    ParamSpec("FS_LEAD_ACT", LeaderLostAction, LeaderLostAction.HOLD, "", 0, 2,
+              "leader-lost action: hold / stop / continue on last leader motion for FS_GRACE_S"),
+    _f("FS_GRACE_S", 3.0, "s", 0.0, 60.0, "continue action: how long to extrapolate the lost leader"),
+    _f("FS_STATE_TMO_S", 0.3, "s", 0.02, 10.0, "own state older than this -> zero command"),
+)
+
+ALL_PARAMS: tuple[ParamSpec, ...] = PARAM_TABLE + VEHICLE_PARAM_TABLE
+_BY_NAME = {p.name: p for p in ALL_PARAMS}
+assert len(_BY_NAME) == len(ALL_PARAMS) and all(len(p.name) <= 16 for p in ALL_PARAMS)
+
+
+def _is_int(spec: ParamSpec) -> bool:
+    return spec.kind is int or (isinstance(spec.kind, type) and issubclass(spec.kind, enum.IntEnum))
+
+
+def mav_type(spec: ParamSpec) -> int:
+    return MAV_PARAM_TYPE_INT32 if _is_int(spec) else MAV_PARAM_TYPE_REAL32
+
+
+def encode(spec: ParamSpec, value: Any, encoding: ParamEncoding) -> float:
+    """Value -> MAVLink float32 param_value."""
+    if not _is_int(spec):
+        return float(value)
+    i = int(value)
+    if encoding is ParamEncoding.C_CAST:
+        return float(i)
+    return struct.unpack("<f", struct.pack("<i", i))[0]
+
+
+def decode(spec: ParamSpec, param_value: float, param_type: int, encoding: ParamEncoding) -> Any:
+    """MAVLink param_value (as received, a float32) -> value for ``spec``; raises ParamError."""
+    if _is_int(spec):
+        if param_type not in (MAV_PARAM_TYPE_INT32, 1, 2, 3, 4, 5):  # INT8..INT32 and UINT8..UINT32
+            if param_type == MAV_PARAM_TYPE_REAL32 and encoding is ParamEncoding.C_CAST:
+                pass  # some GCSs send REAL32 for everything in C_CAST mode
+            else:
+                raise ParamError(f"{spec.name}: expected an integer parameter type, got MAV_PARAM_TYPE {param_type}")
+        if encoding is ParamEncoding.BYTEWISE and param_type != MAV_PARAM_TYPE_REAL32:
+            return struct.unpack("<i", struct.pack("<f", param_value))[0]
+        if not math.isfinite(param_value) or not float(param_value).is_integer():
+            raise ParamError(f"{spec.name}: expected an integer, got {param_value!r}")
+        return int(param_value)
+    if param_type != MAV_PARAM_TYPE_REAL32:
+        raise ParamError(f"{spec.name}: expected MAV_PARAM_TYPE_REAL32, got {param_type}")
+    return float(param_value)
+
+
+def _round32(spec: ParamSpec, value: Any) -> Any:
+    """What survives a float32 round trip (MAVLink's representation)."""
+    if _is_int(spec) or not math.isfinite(value):
+        return value
+    return struct.unpack("<f", struct.pack("<f", value))[0]
+
+
+class ParamStore:
+    """Current values of every parameter, persisted as JSON at ``path`` (None: memory only)."""
+
+    def __init__(self, path: str | Path | None, overrides: dict[str, Any] | None = None) -> None:
+        self.path = Path(path) if path else None
+        self.values: dict[str, Any] = {p.name: p.default for p in ALL_PARAMS}
+        self.load_errors: list[str] = []
+        for name, v in (overrides or {}).items():
+            self.values[name.upper()] = self.spec(name).coerce(v)
+        if self.path and self.path.exists():
+            self._load()
+
+    @staticmethod
+    def spec(name: str) -> ParamSpec:
+        try:
+            return _BY_NAME[name.upper()]
+        except KeyError:
+            raise ParamError(f"unknown parameter {name!r}") from None
+
+    def _load(self) -> None:
+        try:
+            stored = json.loads(self.path.read_text())
+            if not isinstance(stored, dict):
+                raise ValueError("not a JSON object")
+        except (OSError, ValueError) as exc:
+            self.load_errors.append(f"{self.path}: unreadable ({exc}); using defaults")
+            return
+        for name, v in stored.items():
+            if isinstance(v, str) and v in ("inf", "-inf"):
+                v = float(v)  # JSON has no infinity: stored as a string
+            try:
+                self.values[self.spec(name).name] = self.spec(name).coerce(v)
+            except ParamError as exc:
+                self.load_errors.append(f"{self.path}: {exc}; kept {self.values.get(name.upper())!r}")
+
+    def get(self, name: str) -> Any:
+        return self.values[self.spec(name).name]
+
+    def set(self, name: str, value: Any) -> Any:
+        """Validate, store (float32-rounded like MAVLink will show it) and persist atomically."""
+        spec = self.spec(name)
+        v = _round32(spec, spec.coerce(value))
+        if spec.kind is float and not spec.lo <= v <= spec.hi:  # rounding pushed it out
+            v = spec.coerce(value)
+        candidate = dict(self.values)
+        candidate[spec.name] = v
+        self._validate_whole(candidate)
+        self.values = candidate
+        self._save()
+        return v
+
+    def _validate_whole(self, values: dict[str, Any]) -> None:
+        ControllerParams(**{p.key: values[p.name] for p in PARAM_TABLE})
+
+    def controller_params(self) -> ControllerParams:
+        return ControllerParams(**{p.key: self.values[p.name] for p in PARAM_TABLE})
+
+    def _save(self) -> None:
+        if self.path is None:
+            return
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        plain = {k: (int(v) if isinstance(v, enum.IntEnum) else v) for k, v in self.values.items()}
+        text = json.dumps({k: (str(v) if isinstance(v, float) and not math.isfinite(v) else v)
+                           for k, v in plain.items()}, indent=1, sort_keys=True)
+        fd, tmp = tempfile.mkstemp(prefix=self.path.name + ".", dir=self.path.parent)
+        try:
+            with os.fdopen(fd, "w") as f:
+                f.write(text + "\n")
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, self.path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+
+    def index_of(self, name: str) -> int:
+        return [p.name for p in ALL_PARAMS].index(self.spec(name).name)
+
+    def __len__(self) -> int:
+        return len(ALL_PARAMS)
