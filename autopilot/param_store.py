@@ -59,6 +59,17 @@ VEHICLE_PARAM_TABLE: tuple[ParamSpec, ...] = (
 )
 
 ALL_PARAMS: tuple[ParamSpec, ...] = PARAM_TABLE + VEHICLE_PARAM_TABLE
+
+# What the autopilot flies by default: the `practical` preset of REPORT.md (50 Hz sampled data,
+# realistic actuator limits for the ~120 t hull, disturbance unknown), on the paper's
+# straight-line gains. The control table's own defaults are the law as printed. A test checks
+# that the scenarios' [presets.practical] tables agree with this.
+PRACTICAL_DEFAULTS: dict[str, Any] = {
+    "YAW_MODE": "cp_rate", "SW_FN": "sat", "DIST_FF": 0, "CP_OFFSET_M": 10.0, "DERIV_TAU_S": 0.1,
+    "SMC_ETA1": 20000.0, "SMC_PHI1": 0.5, "U_REF_MIN_MS": 0.0, "U_REF_MAX_MS": 8.0,
+    "YR_MAX": 0.3, "YR_LAM": 1.0, "YR_ETA": 2e6, "YR_PHI": 0.02,
+    "TAU_U_MAX_N": 2e5, "TAU_R_MAX_NM": 1e7,
+}
 _BY_NAME = {p.name: p for p in ALL_PARAMS}
 assert len(_BY_NAME) == len(ALL_PARAMS) and all(len(p.name) <= 16 for p in ALL_PARAMS)
 
@@ -112,11 +123,18 @@ class ParamStore:
     def __init__(self, path: str | Path | None, overrides: dict[str, Any] | None = None) -> None:
         self.path = Path(path) if path else None
         self.values: dict[str, Any] = {p.name: p.default for p in ALL_PARAMS}
+        for name, v in PRACTICAL_DEFAULTS.items():
+            self.values[name] = self.spec(name).coerce(v)
         self.load_errors: list[str] = []
         for name, v in (overrides or {}).items():
             self.values[name.upper()] = self.spec(name).coerce(v)
         if self.path and self.path.exists():
             self._load()
+
+    @staticmethod
+    def default(name: str) -> Any:
+        spec = ParamStore.spec(name)
+        return spec.coerce(PRACTICAL_DEFAULTS.get(spec.name, spec.default))
 
     @staticmethod
     def spec(name: str) -> ParamSpec:

@@ -113,6 +113,16 @@ class FormationController:
         self._d_dv = DirtyDerivative(0.0)
         self.reset()
 
+    def with_params(self, params: ControllerParams) -> "FormationController":
+        """A controller with new parameters that carries on from this one's filter states, so a
+        gain change in flight does not restart the shunting model or the integrals."""
+        new = FormationController(params)
+        new.v_x, new.v_y, new.v_psi = self.v_x, self.v_y, self.v_psi
+        new.int_surge, new.int_yaw = self.int_surge, self.int_yaw
+        for a, b in ((self._d_gu, new._d_gu), (self._d_gv, new._d_gv), (self._d_gr, new._d_gr), (self._d_dv, new._d_dv)):
+            b._z, b._primed = a._z, a._primed
+        return new
+
     def reset(self) -> None:
         """Initial filter states: V = 0, integrals = 0, derivative filters unprimed."""
         self.v_x = self.v_y = self.v_psi = 0.0

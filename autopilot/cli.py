@@ -1,0 +1,77 @@
+"""``usv-autopilot``: one vessel's autopilot process.
+
+    usv-autopilot --config VESSEL.toml [--sysid N] [--role R] [--endpoint EP ...] [--zenoh EP]
+                  [--rate-hz HZ] [--pacing realtime|lockstep] [--log-dir DIR] [--param-file FILE]
+    usv-autopilot --config VESSEL.toml --check-config      validate, print, exit 0 (ok) or 2
+    usv-autopilot --version
+
+Exit codes: 0 clean stop (SIGINT/SIGTERM: MCAP closed), 2 bad configuration (one line per field).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import signal
+import sys
+
+from autopilot import __version__
+from autopilot.config import ConfigError, load
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="usv-autopilot", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--config", help="vessel TOML file")
+    ap.add_argument("--check-config", action="store_true", help="validate the configuration and exit")
+    ap.add_argument("--version", action="version", version=f"usv-autopilot {__version__}")
+    ap.add_argument("--sysid", type=int)
+    ap.add_argument("--role", choices=("follower", "virtual-leader"))
+    ap.add_argument("--endpoint", action="append", help="MAVLink endpoint (repeatable; replaces the file's list)")
+    ap.add_argument("--zenoh", help="zenoh endpoint to connect to")
+    ap.add_argument("--rate-hz", type=float)
+    ap.add_argument("--pacing", choices=("realtime", "lockstep"))
+    ap.add_argument("--log-dir")
+    ap.add_argument("--param-file")
+    ap.add_argument("--log-level", default="INFO")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr,
+                        format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    if not args.config:
+        print("usv-autopilot: error: --config FILE is required", file=sys.stderr)
+        return 2
+    over = {k: v for k, v in {
+        "vehicle.sysid": args.sysid, "vehicle.role": args.role, "mavlink.endpoints": args.endpoint,
+        "zenoh.endpoint": args.zenoh, "loop.rate_hz": args.rate_hz, "loop.pacing": args.pacing,
+        "paths.log_dir": args.log_dir, "paths.param_file": args.param_file}.items() if v is not None}
+    try:
+        cfg = load(args.config, over)
+    except ConfigError as exc:
+        for p in exc.problems:
+            print(f"usv-autopilot: config error: {p}", file=sys.stderr)
+        return 2
+    if args.check_config:
+        print(f"{args.config}: ok (sysid {cfg.sysid}, {cfg.role.value}, {cfg.rate_hz:g} Hz {cfg.pacing.value}, "
+              f"{len(cfg.endpoints)} MAVLink endpoint(s), zenoh {cfg.zenoh_endpoint})")
+        return 0
+    from autopilot.process import AutopilotProcess
+
+    proc = AutopilotProcess(cfg)
+
+    def on_signal(signum, frame):
+        proc.stop.set()
+        proc.state_event.set()
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    try:
+        return proc.run()
+    finally:
+        proc.close()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

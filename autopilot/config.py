@@ -1,0 +1,167 @@
+"""Autopilot process configuration: one TOML file per vessel, flags override it.
+
+    [vehicle]   sysid, role (follower | virtual-leader), arm_on_start, initial mode
+    [mavlink]   endpoints (pymavlink strings, several), signing_key_file
+    [zenoh]     endpoint the process connects to (the plant or the boat's drivers)
+    [loop]      rate_hz, pacing (realtime | lockstep)
+    [paths]     log_dir (MCAP), param_file (persistent parameters)
+    [geodesy]   origin_lat_deg, origin_lon_deg (must match the plant's / the boat's local frame)
+    [params]    initial parameter values by name (FORM_DIST_M = 5.0 ...); the param file wins
+
+``validate`` returns every problem at once, one message per field (``--check-config``).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from autopilot.control.params import ParamError
+
+
+class Role(enum.Enum):
+    FOLLOWER = "follower"
+    VIRTUAL_LEADER = "virtual-leader"
+
+
+class Pacing(enum.Enum):
+    REALTIME = "realtime"
+    LOCKSTEP = "lockstep"
+
+
+class ConfigError(ValueError):
+    def __init__(self, problems: list[str]):
+        super().__init__("; ".join(problems))
+        self.problems = problems
+
+
+@dataclass
+class AutopilotConfig:
+    sysid: int
+    role: Role
+    endpoints: list[str]
+    zenoh_endpoint: str
+    rate_hz: float
+    pacing: Pacing
+    log_dir: Path
+    param_file: Path | None
+    origin_lat_deg: float
+    origin_lon_deg: float
+    arm_on_start: bool = True
+    signing_key_file: Path | None = None
+    params: dict[str, Any] = field(default_factory=dict)
+    source: str = ""
+
+
+_KNOWN = {
+    "vehicle": {"sysid", "role", "arm_on_start"},
+    "mavlink": {"endpoints", "signing_key_file"},
+    "zenoh": {"endpoint"},
+    "loop": {"rate_hz", "pacing"},
+    "paths": {"log_dir", "param_file"},
+    "geodesy": {"origin_lat_deg", "origin_lon_deg"},
+    "params": None,  # any parameter name, checked against the table
+}
+_ENDPOINT_PREFIXES = ("udpin:", "udpout:", "udp:", "tcp:", "tcpin:", "udpbcast:")
+
+
+def load(path: str | Path, overrides: dict[str, Any] | None = None) -> AutopilotConfig:
+    p = Path(path)
+    try:
+        doc = tomllib.loads(p.read_text())
+    except OSError as exc:
+        raise ConfigError([f"{p}: cannot read ({exc.strerror})"]) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError([f"{p}: TOML syntax error: {exc}"]) from None
+    for dotted, value in (overrides or {}).items():
+        sec, _, key = dotted.partition(".")
+        doc.setdefault(sec, {})[key] = value
+    return validate(doc, source=str(p), base=p.parent)
+
+
+def validate(doc: dict, source: str = "", base: Path = Path(".")) -> AutopilotConfig:
+    problems: list[str] = []
+
+    def get(sec, key, kind, default=None, required=True):
+        table = doc.get(sec, {})
+        if key not in table:
+            if required:
+                problems.append(f"{sec}.{key}: missing")
+            return default
+        v = table[key]
+        ok = {
+            "int": isinstance(v, int) and not isinstance(v, bool),
+            "num": isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v),
+            "str": isinstance(v, str),
+            "bool": isinstance(v, bool),
+            "list": isinstance(v, list) and all(isinstance(x, str) for x in v),
+        }[kind]
+        if not ok:
+            problems.append(f"{sec}.{key}: expected {kind}, got {v!r}")
+            return default
+        return v
+
+    for sec, table in doc.items():
+        if sec not in _KNOWN:
+            problems.append(f"{sec}: unknown section")
+        elif _KNOWN[sec] is not None and isinstance(table, dict):
+            problems += [f"{sec}.{k}: unknown field" for k in table if k not in _KNOWN[sec]]
+    sysid = get("vehicle", "sysid", "int", 0)
+    if sysid is not None and not 1 <= sysid <= 254:
+        problems.append(f"vehicle.sysid: {sysid} outside 1..254")
+    role_s = get("vehicle", "role", "str", "follower")
+    try:
+        role = Role(role_s)
+    except ValueError:
+        problems.append(f"vehicle.role: {role_s!r} is not one of follower, virtual-leader")
+        role = Role.FOLLOWER
+    arm = get("vehicle", "arm_on_start", "bool", True, required=False)
+    endpoints = get("mavlink", "endpoints", "list", [])
+    for e in endpoints or []:
+        if not e.startswith(_ENDPOINT_PREFIXES) or ":" not in e.split(":", 1)[1]:
+            problems.append(f"mavlink.endpoints: {e!r} is not like udpout:HOST:PORT / udpin:HOST:PORT")
+    key_file = get("mavlink", "signing_key_file", "str", "", required=False)
+    zen = get("zenoh", "endpoint", "str", "")
+    if zen and not zen.startswith(("tcp/", "udp/", "tls/", "quic/")):
+        problems.append(f"zenoh.endpoint: {zen!r} is not like tcp/127.0.0.1:7447")
+    rate = get("loop", "rate_hz", "num", 50.0)
+    if rate is not None and not 1.0 <= rate <= 1000.0:
+        problems.append(f"loop.rate_hz: {rate} outside [1, 1000] Hz")
+    pacing_s = get("loop", "pacing", "str", "realtime")
+    try:
+        pacing = Pacing(pacing_s)
+    except ValueError:
+        problems.append(f"loop.pacing: {pacing_s!r} is not one of realtime, lockstep")
+        pacing = Pacing.REALTIME
+    log_dir = get("paths", "log_dir", "str", "logs")
+    param_file = get("paths", "param_file", "str", "", required=False)
+    lat = get("geodesy", "origin_lat_deg", "num", 0.0)
+    lon = get("geodesy", "origin_lon_deg", "num", 0.0)
+    if lat is not None and not -89 <= lat <= 89:
+        problems.append(f"geodesy.origin_lat_deg: {lat} outside [-89, 89]")
+    if lon is not None and not -180 <= lon <= 180:
+        problems.append(f"geodesy.origin_lon_deg: {lon} outside [-180, 180]")
+    params = doc.get("params", {})
+    from autopilot.param_store import ParamStore
+
+    for name, v in params.items():
+        try:
+            ParamStore.spec(name).coerce(v)
+        except ParamError as exc:
+            problems.append(f"params.{name}: {exc}")
+    if problems:
+        raise ConfigError(problems)
+
+    def path_of(s):
+        return None if not s else (Path(s) if Path(s).is_absolute() else base / s)
+
+    return AutopilotConfig(
+        sysid=sysid, role=role, endpoints=list(endpoints), zenoh_endpoint=zen, rate_hz=float(rate), pacing=pacing,
+        log_dir=path_of(log_dir), param_file=path_of(param_file), origin_lat_deg=float(lat),
+        origin_lon_deg=float(lon), arm_on_start=arm, signing_key_file=path_of(key_file),
+        params={k.upper(): v for k, v in params.items()}, source=source,
+    )

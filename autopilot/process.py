@@ -1,0 +1,339 @@
+"""The autopilot process shell: zenoh link, MAVLink endpoints, fixed-rate loop, failsafes, MCAP.
+
+Reads:
+  zenoh usv/<sysid>/state            own VesselState (plant or the boat's drivers)
+  MAVLink GLOBAL_POSITION_INT, ATTITUDE from FOLL_SYSID (the leader), GCS messages
+Writes:
+  zenoh usv/<sysid>/cmd              ActuatorCommand (follower)
+  zenoh usv/<sysid>/status           ControllerStatus with loop timing (follower)
+  zenoh liveliness usv/<sysid>/alive/autopilot (follower) or .../virtual-leader
+  MAVLink HEARTBEAT, SYS_STATUS, GLOBAL_POSITION_INT, ATTITUDE, HOME_POSITION, NAMED_VALUE_FLOAT
+  MCAP   <log_dir>/autopilot-<sysid>.mcap: one message per loop per channel
+
+Clocks: realtime pacing uses time.monotonic() for "now" and receive times; lockstep uses the sim
+time of the own state that triggered the tick, and the leader's GLOBAL_POSITION_INT.time_boot_ms
+(which a virtual leader fills with sim time) as the fix time.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import threading
+import time
+
+from pymavlink import mavutil
+
+from autopilot.config import AutopilotConfig, Pacing, Role
+from autopilot.control import FormationController, Geometry, VesselState
+from autopilot.geodesy import GeoOrigin
+from autopilot.leader import LeaderTracker
+from autopilot.loop import FixedRateLoop
+from autopilot.mavlink_vehicle import MavlinkVehicle, Mode, Telemetry
+from autopilot.msgs import SCHEMA_VERSION, ActuatorCommand, CommandMode, ControllerStatus
+from autopilot.msgs import VesselState as VesselStateMsg
+from autopilot.param_store import LeaderLostAction, ParamStore
+from autopilot.recorder import McapRecorder
+
+log = logging.getLogger("usv-autopilot")
+
+
+class AutopilotProcess:
+    def __init__(self, cfg: AutopilotConfig) -> None:
+        import zenoh
+
+        self.cfg = cfg
+        self.stop = threading.Event()
+        self.store = ParamStore(cfg.param_file, cfg.params)
+        for e in self.store.load_errors:
+            log.warning("%s", e)
+        self.ctrl = FormationController(self.store.controller_params())
+        self.origin = GeoOrigin(cfg.origin_lat_deg, cfg.origin_lon_deg)
+        self.tracker = self._new_tracker()
+        self.lock = threading.RLock()
+        self.own: VesselStateMsg | None = None
+        self.own_rx_s = -math.inf
+        self.state_event = threading.Event()
+        self.rejected_state = 0
+        self.conns = [mavutil.mavlink_connection(ep, source_system=cfg.sysid, source_component=1, dialect="common")
+                      for ep in cfg.endpoints]
+        self.send_lock = threading.Lock()
+        self.vehicle = MavlinkVehicle(cfg.sysid, self.store, self._send_all, armed=cfg.arm_on_start,
+                                      mode=Mode.FOLLOW, on_param_change=self._on_param_change)
+        c = zenoh.Config()
+        c.insert_json5("mode", '"peer"')
+        c.insert_json5("scouting/multicast/enabled", "false")
+        c.insert_json5("listen/endpoints", json.dumps(["tcp/127.0.0.1:0"]))
+        c.insert_json5("connect/endpoints", json.dumps([cfg.zenoh_endpoint]))
+        self.session = zenoh.open(c)
+        self.state_sub = self.session.declare_subscriber(f"usv/{cfg.sysid}/state", self._on_state)
+        self.cmd_pub = self.session.declare_publisher(f"usv/{cfg.sysid}/cmd")
+        self.status_pub = self.session.declare_publisher(f"usv/{cfg.sysid}/status")
+        role = "autopilot" if cfg.role is Role.FOLLOWER else "virtual-leader"
+        self.token = self.session.liveliness().declare_token(f"usv/{cfg.sysid}/alive/{role}")
+        cfg.log_dir.mkdir(parents=True, exist_ok=True)
+        self.rec = McapRecorder(cfg.log_dir / f"autopilot-{cfg.sysid}.mcap")
+        self.rec.add_metadata("config", {"sysid": cfg.sysid, "role": cfg.role.value, "rate_hz": cfg.rate_hz,
+                                         "pacing": cfg.pacing.value, "source": cfg.source})
+        self.seq = 0
+        self.failsafe = False
+        self.failsafe_since_s = None
+        self.hold_point: VesselState | None = None
+        self.last_leader: VesselState | None = None
+        self.readers = [threading.Thread(target=self._reader, args=(c,), daemon=True) for c in self.conns]
+        self.t_start = time.monotonic()
+        self.loop_timer = FixedRateLoop(cfg.rate_hz, time.monotonic, self.stop.wait)
+        self.compute_ns_max = 0
+
+    # --- inputs --------------------------------------------------------------------------
+    def _new_tracker(self) -> LeaderTracker:
+        return LeaderTracker(self.origin, timeout_s=self.store.get("FS_LEAD_TMO_S"), max_extrapolation_s=0.5)
+
+    def _now(self) -> float:
+        if self.cfg.pacing is Pacing.LOCKSTEP and self.own is not None:
+            return self.own.stamp_ns * 1e-9
+        return time.monotonic()
+
+    def _on_state(self, sample) -> None:
+        try:
+            m = VesselStateMsg.FromString(sample.payload.to_bytes())
+        except Exception:  # noqa: BLE001 - any decode error is a bad payload
+            self.rejected_state += 1
+            return
+        vals = (m.x_n_m, m.y_e_m, m.psi_rad, m.u_ms, m.v_ms, m.r_rads)
+        if m.schema_version != SCHEMA_VERSION or m.vessel_id != self.cfg.sysid or not all(map(math.isfinite, vals)):
+            self.rejected_state += 1
+            self.vehicle.counters["rejected_input"] += 1
+            return
+        with self.lock:
+            self.own = m
+            self.own_rx_s = time.monotonic()
+        self.state_event.set()
+
+    def _reader(self, conn) -> None:
+        while not self.stop.is_set():
+            try:
+                msg = conn.recv_match(blocking=True, timeout=0.2)
+            except Exception as exc:  # noqa: BLE001 - socket errors, malformed frames
+                self.vehicle.counters["rejected_input"] += 1
+                log.debug("mavlink read error: %s", exc)
+                continue
+            if msg is None or msg.get_type() == "BAD_DATA":
+                if msg is not None:
+                    self.vehicle.counters["rejected_input"] += 1
+                continue
+            src = msg.get_srcSystem()
+            if src == self.cfg.sysid:
+                continue
+            t = msg.get_type()
+            if src == self.store.get("FOLL_SYSID") and t in ("GLOBAL_POSITION_INT", "ATTITUDE"):
+                with self.lock:
+                    rx = msg.time_boot_ms * 1e-3 if self.cfg.pacing is Pacing.LOCKSTEP else time.monotonic()
+                    if t == "GLOBAL_POSITION_INT":
+                        ok = self.tracker.on_global_position_int(rx, msg.lat, msg.lon, msg.vx, msg.vy, msg.hdg)
+                    else:
+                        ok = self.tracker.on_attitude(rx, msg.yawspeed)
+                if not ok:
+                    self.vehicle.counters["rejected_input"] += 1
+                continue
+            self.vehicle.handle(msg, self._now())
+
+    def _send_all(self, msg) -> None:
+        with self.send_lock:
+            for c in self.conns:
+                try:
+                    c.mav.send(msg)
+                except OSError as exc:  # a GCS port that is not there yet: keep flying
+                    log.debug("mavlink send failed: %s", exc)
+
+    def _on_param_change(self, name: str) -> None:
+        from autopilot.control.params import PARAMS_BY_NAME
+
+        with self.lock:
+            if name in PARAMS_BY_NAME:
+                self.ctrl = self.ctrl.with_params(self.store.controller_params())
+            if name == "FS_LEAD_TMO_S" or name == "FOLL_SYSID":
+                old = self.tracker
+                self.tracker = self._new_tracker()
+                if name == "FS_LEAD_TMO_S":
+                    self.tracker.fix, self.tracker._r_est = old.fix, old._r_est
+        log.info("parameter %s = %r", name, self.store.get(name))
+
+    # --- the loop ------------------------------------------------------------------------
+    def run(self) -> int:
+        for r in self.readers:
+            r.start()
+        log.info("autopilot %d (%s) %s at %.0f Hz, zenoh %s, mavlink %s", self.cfg.sysid, self.cfg.role.value,
+                 self.cfg.pacing.value, self.cfg.rate_hz, self.cfg.zenoh_endpoint, ", ".join(self.cfg.endpoints))
+        print("ready", flush=True)
+        last_tick = -1
+        while not self.stop.is_set():
+            if self.cfg.pacing is Pacing.LOCKSTEP:
+                if not self.state_event.wait(0.2):
+                    self.vehicle.tick(time.monotonic() - self.t_start + 1e6, self._telemetry(None))  # keep the GCS fed
+                    continue
+                self.state_event.clear()
+                with self.lock:
+                    own = self.own
+                if own is None or own.tick == last_tick:
+                    continue
+                if self.tracker.fix is None and self.cfg.role is Role.FOLLOWER:
+                    # the first tick waits (up to 2 s of wall time) for the leader's first fix, so a
+                    # lockstep run does not start in failsafe because the relay is a message behind
+                    end = time.monotonic() + 2.0
+                    while self.tracker.fix is None and time.monotonic() < end and not self.stop.is_set():
+                        time.sleep(0.002)
+                last_tick = own.tick
+                timing = (own.tick, own.stamp_ns, 0)
+            else:
+                tt = self.loop_timer.wait_next()
+                if self.stop.is_set():
+                    break
+                timing = (tt.tick, int(tt.deadline_s * 1e9), int(tt.lateness_s * 1e9))
+            self._tick(*timing)
+        return 0
+
+    def _tick(self, tick: int, deadline_ns: int, lateness_ns: int) -> None:
+        try:
+            self._tick_inner(tick, deadline_ns, lateness_ns)
+        except Exception:  # noqa: BLE001 - the loop never dies: count, log, zero the command
+            self.vehicle.counters["loop_errors"] += 1
+            log.exception("tick %d failed; commanding zero", tick)
+            try:
+                self.cmd_pub.put(ActuatorCommand(schema_version=SCHEMA_VERSION, vessel_id=self.cfg.sysid, seq=self._next_seq(),
+                                                 mode=CommandMode.COMMAND_MODE_STOP).SerializeToString())
+            except Exception:  # noqa: BLE001
+                pass
+
+    def _next_seq(self) -> int:
+        self.seq += 1
+        return self.seq
+
+    def _tick_inner(self, tick: int, deadline_ns: int, lateness_ns: int) -> None:
+        t0 = time.monotonic_ns()
+        now = self._now()
+        with self.lock:
+            own_msg, own_rx = self.own, self.own_rx_s
+            leader = self.tracker.estimate(now)
+            leader_age = self.tracker.age_s(now)
+        state_age = (time.monotonic() - own_rx) if self.cfg.pacing is Pacing.REALTIME else 0.0
+        if self.cfg.role is Role.VIRTUAL_LEADER:
+            self.vehicle.tick(now, self._telemetry(own_msg))
+            return
+        stale_own = own_msg is None or state_age > self.store.get("FS_STATE_TMO_S")
+        own = None if own_msg is None else VesselState(own_msg.x_n_m, own_msg.y_e_m, own_msg.psi_rad, own_msg.u_ms,
+                                                        own_msg.v_ms, own_msg.r_rads)
+        target, geom, mode_used = self._target(now, own, leader)
+        tau_u = tau_r = 0.0
+        st = None
+        if not stale_own and self.vehicle.armed and target is not None:
+            cmd, st = self.ctrl.update(1.0 / self.cfg.rate_hz, own, target, geom)
+            tau_u, tau_r = cmd.tau_u_n, cmd.tau_r_nm
+        stamp = own_msg.stamp_ns if own_msg is not None else 0
+        cmd_msg = ActuatorCommand(schema_version=SCHEMA_VERSION, vessel_id=self.cfg.sysid, stamp_ns=stamp, seq=self._next_seq(),
+                                  state_tick=own_msg.tick if own_msg is not None else 0, tau_u_n=tau_u, tau_r_nm=tau_r,
+                                  mode=mode_used)
+        self.cmd_pub.put(cmd_msg.SerializeToString())
+        compute_ns = time.monotonic_ns() - t0
+        status = self._status(stamp, tick, st, tau_u, tau_r, deadline_ns, lateness_ns, compute_ns, leader_age, state_age)
+        self.status_pub.put(status.SerializeToString())
+        wall = time.time_ns()
+        self.rec.write(f"usv/{self.cfg.sysid}/status", status, stamp, wall)
+        self.rec.write(f"usv/{self.cfg.sysid}/cmd", cmd_msg, stamp, wall)
+        if own_msg is not None:
+            self.rec.write(f"usv/{self.cfg.sysid}/state_in", own_msg, stamp, wall)
+        telem = self._telemetry(own_msg)
+        if st is not None:
+            telem.dist_err_m = st.dist_m - geom.dist_m
+            telem.angle_err_rad = math.remainder(st.angle_rad - geom.angle_rad, 2 * math.pi)
+        self.vehicle.tick(now, telem)
+
+    def _target(self, now, own, leader):
+        """(leader state to track, geometry, command mode) after mode and failsafe logic."""
+        geom = Geometry(self.store.get("FORM_DIST_M"), math.radians(self.store.get("FORM_ANG_DEG")))
+        mode = self.vehicle.mode
+        if mode is Mode.MANUAL:
+            return None, geom, CommandMode.COMMAND_MODE_MANUAL
+        if mode is Mode.HOLD or own is None:
+            return self._hold(own), Geometry(0.0, 0.0), CommandMode.COMMAND_MODE_HOLD
+        if leader is not None:
+            if self.failsafe:
+                self.failsafe = False
+                self.hold_point = None
+                self.vehicle.statustext("leader back: formation resumed")
+                log.info("leader back")
+            self.last_leader = leader
+            return leader, geom, CommandMode.COMMAND_MODE_FORMATION
+        if not self.failsafe:
+            self.failsafe = True
+            self.failsafe_since_s = now
+            act = LeaderLostAction(self.store.get("FS_LEAD_ACT"))
+            self.vehicle.statustext(f"FAILSAFE leader lost: {act.name}", 2)
+            log.warning("leader lost (age %.2f s): %s", self.tracker.age_s(now), act.name)
+        act = LeaderLostAction(self.store.get("FS_LEAD_ACT"))
+        if act is LeaderLostAction.STOP:
+            return None, geom, CommandMode.COMMAND_MODE_STOP
+        if act is LeaderLostAction.CONTINUE and self.last_leader is not None \
+                and now - self.failsafe_since_s <= self.store.get("FS_GRACE_S"):
+            f = self.tracker.fix
+            dt = now - f.rx_time_s
+            grace = LeaderTracker(self.origin, timeout_s=math.inf, max_extrapolation_s=dt)
+            grace.fix, grace._r_est, grace._yawspeed = f, self.tracker.yaw_rate(f.rx_time_s), None
+            return grace.estimate(now), geom, CommandMode.COMMAND_MODE_FORMATION
+        return self._hold(own), Geometry(0.0, 0.0), CommandMode.COMMAND_MODE_HOLD
+
+    def _hold(self, own):
+        """Station keeping: a stationary target where the control point was when HOLD began."""
+        if own is None:
+            return None
+        if self.hold_point is None:
+            d = self.store.get("CP_OFFSET_M")
+            self.hold_point = VesselState(own.x_m + d * math.cos(own.psi_rad), own.y_m + d * math.sin(own.psi_rad),
+                                          own.psi_rad, 0.0, 0.0, 0.0)
+        return self.hold_point
+
+    def _telemetry(self, own_msg) -> Telemetry:
+        if own_msg is None:
+            return Telemetry(int((time.monotonic() - self.t_start) * 1e3), failsafe=self.failsafe)
+        boot_ms = own_msg.stamp_ns // 1_000_000 if self.cfg.pacing is Pacing.LOCKSTEP else \
+            int((time.monotonic() - self.t_start) * 1e3)
+        return Telemetry(boot_ms, own_msg.lat_deg, own_msg.lon_deg, own_msg.x_n_m, own_msg.y_e_m, own_msg.psi_rad,
+                         own_msg.u_ms, own_msg.v_ms, own_msg.r_rads, failsafe=self.failsafe)
+
+    def _status(self, stamp, tick, st, tau_u, tau_r, deadline_ns, lateness_ns, compute_ns, leader_age, state_age):
+        nan = math.nan
+        m = ControllerStatus(schema_version=SCHEMA_VERSION, vessel_id=self.cfg.sysid, stamp_ns=stamp, seq=self.seq,
+                             tau_u_n=tau_u, tau_r_nm=tau_r, tick=tick, deadline_ns=deadline_ns, lateness_ns=lateness_ns,
+                             compute_ns=compute_ns,
+                             leader_age_ns=int(min(leader_age, 1e9) * 1e9) if math.isfinite(leader_age) else -1,
+                             state_age_ns=int(min(state_age, 1e9) * 1e9) if math.isfinite(state_age) else -1)
+        if st is None:
+            for f in ("e_x_m", "e_y_m", "e_psi_rad", "dist_m", "angle_rad", "v_x", "v_y", "v_psi", "gamma_u_ms",
+                      "gamma_v_ms", "gamma_r_rads", "s_surge", "s_yaw", "r_ref_rads"):
+                setattr(m, f, nan)
+        else:
+            for f in ("e_x_m", "e_y_m", "e_psi_rad", "dist_m", "angle_rad", "v_x", "v_y", "v_psi", "gamma_u_ms",
+                      "gamma_v_ms", "gamma_r_rads", "s_surge", "s_yaw", "r_ref_rads"):
+                setattr(m, f, float(getattr(st, f)))
+            m.sat_u, m.sat_r, m.fault = bool(st.sat_u), bool(st.sat_r), bool(st.fault)
+        return m
+
+    def close(self) -> None:
+        self.stop.set()
+        for r in self.readers:
+            if r.is_alive():
+                r.join(timeout=1.0)
+        self.rec.add_metadata("counters", {"rejected_state": self.rejected_state,
+                                           "overruns": self.loop_timer.overruns,
+                                           **{k: v for k, v in self.vehicle.counters.items()}})
+        self.rec.close()
+        for obj in (self.state_sub, self.token):
+            try:
+                obj.undeclare()
+            except Exception:  # noqa: BLE001
+                pass
+        self.session.close()
+        for c in self.conns:
+            c.close()
+        log.info("stopped")
