@@ -10,6 +10,10 @@ Yaw rate: ATTITUDE.yawspeed when fresh, else the heading change between the last
 messages divided by their time difference (wrapped), low-passed with ``r_filter_tau_s``.
 Extrapolation: constant speed and turn rate (a circular arc) from the last message, at most
 ``max_extrapolation_s`` ahead; leader messages typically arrive at 5-10 Hz against a 50 Hz loop.
+Smoothing: a new fix within ``smooth_window_m`` of the arc predicted from the previous one only
+moves the estimate by ``smooth_gain`` of the difference (an alpha filter), so the 1e-7 deg
+(~1 cm) quantisation of lat/lon does not reach the controller as a step every message; a larger
+jump (a real manoeuvre, a reset) is taken as is.
 """
 
 from __future__ import annotations
@@ -36,7 +40,10 @@ class LeaderFix:
 
 class LeaderTracker:
     def __init__(self, origin: GeoOrigin, timeout_s: float = 1.0, max_extrapolation_s: float = 0.5,
-                 attitude_timeout_s: float = 0.5, r_filter_tau_s: float = 0.5) -> None:
+                 attitude_timeout_s: float = 0.5, r_filter_tau_s: float = 0.5, smooth_window_m: float = 0.1,
+                 smooth_gain: float = 0.05) -> None:
+        self.smooth_window_m = smooth_window_m
+        self.smooth_gain = smooth_gain
         self.origin = origin
         self.timeout_s = timeout_s
         self.max_extrapolation_s = max_extrapolation_s
@@ -63,9 +70,14 @@ class LeaderTracker:
         else:
             psi = 0.0
         x, y = self.origin.to_local(lat_deg, lon_deg)
+        prev = self.fix
+        if prev is not None and 0.0 < rx_time_s - prev.rx_time_s <= self.max_extrapolation_s:
+            pred = self.estimate(rx_time_s)
+            if pred is not None and math.hypot(x - pred.x_m, y - pred.y_m) < self.smooth_window_m:
+                x = pred.x_m + self.smooth_gain * (x - pred.x_m)
+                y = pred.y_m + self.smooth_gain * (y - pred.y_m)
         c, s = math.cos(psi), math.sin(psi)
         fix = LeaderFix(rx_time_s, x, y, psi, c * vn + s * ve, -s * vn + c * ve)
-        prev = self.fix
         if prev is not None and rx_time_s > prev.rx_time_s:
             dt = rx_time_s - prev.rx_time_s
             r_meas = wrap_pi(psi - prev.psi_rad) / dt

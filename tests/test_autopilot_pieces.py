@@ -170,6 +170,8 @@ def test_store_validates_persists_atomically_and_survives_restart(tmp_path):
     assert s.set("FORM_DIST_M", 8.25) == 8.25
     assert s.set("FS_LEAD_ACT", 1) == LeaderLostAction.STOP
     s.set("K1", 0.1)  # float32-rounded like MAVLink shows it
+    assert s.get("TAU_U_MAX_N") == 2e5  # the autopilot flies the practical preset by default
+    s.set("TAU_U_MAX_N", math.inf)
     for bad, val in (("FORM_DIST_M", math.nan), ("FORM_DIST_M", -1.0), ("FS_LEAD_ACT", 7), ("NOPE", 1.0)):
         with pytest.raises(ParamError):
             s.set(bad, val)

@@ -79,3 +79,16 @@ def test_environment_tables_explicit_and_validated(tmp_path):
         resolve(str(bad))
     scn = resolve("paper-line", "practical")
     assert not any(scn.environment[k]["enabled"] for k in ("waves", "wind", "current"))
+
+
+def test_scenario_practical_presets_match_the_autopilot_defaults():
+    """The autopilot flies PRACTICAL_DEFAULTS; the scenarios' practical presets must say the same."""
+    from autopilot.param_store import ParamStore
+
+    store = ParamStore(None)
+    for name in ("paper-line", "paper-circle"):
+        prac = resolve(name, "practical").controller
+        for key in ("yaw_mode", "sw_fn", "dist_ff", "cp_offset_m", "deriv_tau_s", "smc_eta1", "smc_phi1",
+                    "u_ref_min_ms", "u_ref_max_ms", "yr_max", "yr_lam", "yr_eta", "yr_phi", "tau_u_max_n",
+                    "tau_r_max_nm"):
+            assert getattr(prac, key) == store.get(key), (name, key)

@@ -1,0 +1,192 @@
+"""usv-autopilot as real processes: against the real plant in lockstep, and a real MAVLink client."""
+
+import math
+import signal
+import subprocess
+import time
+
+import pytest
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import common as mav
+
+from autopilot.param_store import ALL_PARAMS
+from conftest import cli
+from plantproc import free_port, start_plant, stop
+from sitl_plant.metrics import run_metrics
+from sitl_plant.scenario import resolve
+from sitl_plant.sim import simulate
+from swarmproc import follower_log_metrics, line_formation, start_autopilot, write_vessel_config
+
+
+def test_lockstep_formation_matches_in_process_simulator(tmp_path):
+    zport, cfgs, logs = line_formation(tmp_path)
+    plant = start_plant(zport, "--scenario", "paper-line", "--pacing", "lockstep", "--duration", "80",
+                        "--mcap", str(logs / "plant.mcap"), "--wait-autopilots", "2", ready=False)
+    aps = [start_autopilot(cfgs[v]) for v in (1, 2, 3)]
+    try:
+        _, err = plant.communicate(timeout=180)
+    finally:
+        rcs = [stop(a, signal.SIGTERM)[0] for a in aps]
+    assert plant.returncode == 0, err[-2000:]
+    assert "lockstep timeouts 0" in err
+    assert rcs == [0, 0, 0]
+    scn = resolve("paper-line", "practical")
+    ref = run_metrics(simulate(scn), scn, "practical")["vessels"]
+    for vid, ang in ((2, math.pi / 2), (3, -math.pi / 2)):
+        got, _ = follower_log_metrics(logs / f"autopilot-{vid}.mcap", vid, 5.0, ang)
+        r = ref[str(vid)]
+        for key in ("peak_u", "settle_distance_s", "settle_angle_s", "peak_tau_u", "tv_tau_u", "tv_tau_r"):
+            assert got[key] == pytest.approx(r[key], rel=0.05), (vid, key, got[key], r[key])
+        assert got["rms_distance_m"] < 0.05 and abs(got["rms_distance_m"] - r["rms_distance_m"]) < 0.01
+
+
+def test_leader_lost_failsafe_then_resume(tmp_path):
+    zport, cfgs, logs = line_formation(tmp_path)
+    plant = start_plant(zport, "--scenario", "paper-line", "--pacing", "lockstep", "--duration", "120",
+                        "--wait-autopilots", "2", ready=False)
+    leader = start_autopilot(cfgs[1])
+    followers = [start_autopilot(cfgs[v]) for v in (2, 3)]
+    try:
+        time.sleep(2.0)
+        stop(leader, signal.SIGKILL)
+        time.sleep(1.5)
+        leader = start_autopilot(cfgs[1])
+        _, err = plant.communicate(timeout=180)
+    finally:
+        stop(leader, signal.SIGTERM)
+        out = [stop(f, signal.SIGTERM) for f in followers]
+    assert plant.returncode == 0
+    for (rc, ferr), vid in zip(out, (2, 3)):
+        assert rc == 0
+        assert "leader lost" in ferr and "leader back" in ferr
+        m, s = follower_log_metrics(logs / f"autopilot-{vid}.mcap", vid, 5.0, math.pi / 2 if vid == 2 else -math.pi / 2)
+        from autopilot.msgs import CommandMode
+
+        hold = s["mode"] == CommandMode.COMMAND_MODE_HOLD
+        assert hold.any(), "entered the configured failsafe (HOLD)"
+        first = int(hold.argmax())
+        assert s["leader_age_s"][first] <= 1.0 + 0.03, "within FS_LEAD_TMO_S of the last leader fix"
+        assert s["mode"][-1] == CommandMode.COMMAND_MODE_FORMATION, "resumed"
+        assert abs(s["dist"][-1] - 5.0) < 0.5, "back in its slot"
+
+
+# --- MAVLink client ---------------------------------------------------------------------
+def _gcs(port):
+    c = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255, source_component=190, dialect="common")
+    return c
+
+
+def _recv(c, types, timeout=5.0, cond=lambda m: True):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        m = c.recv_match(type=types, blocking=True, timeout=0.2)
+        if m is not None and m.get_srcSystem() == 7 and cond(m):
+            return m
+    return None
+
+
+def _start_single(tmp_path, gcs_port, extra=()):
+    logs = tmp_path / "logs"
+    logs.mkdir(exist_ok=True)
+    cfg = write_vessel_config(tmp_path / "v7.toml", 7, "follower", [f"udpout:127.0.0.1:{gcs_port}"], free_port(),
+                              "realtime", logs, {"FORM_DIST_M": 5.0})
+    return start_autopilot(cfg)
+
+
+def test_real_mavlink_client_params_commands_modes(tmp_path):
+    port = free_port()
+    gcs = _gcs(port)
+    ap = _start_single(tmp_path, port)
+    try:
+        hb = _recv(gcs, "HEARTBEAT")
+        assert hb is not None, "heartbeat seen"
+        assert (hb.type, hb.autopilot, hb.custom_mode) == (mav.MAV_TYPE_SURFACE_BOAT, mav.MAV_AUTOPILOT_GENERIC, 6)
+        assert hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED
+        # full parameter list
+        gcs.mav.param_request_list_send(7, 1)
+        seen = {}
+        end = time.monotonic() + 10
+        while len(seen) < len(ALL_PARAMS) and time.monotonic() < end:
+            m = _recv(gcs, "PARAM_VALUE", 1.0)
+            if m is not None:
+                seen[m.param_index] = m
+        assert len(seen) == len(ALL_PARAMS) and all(m.param_count == len(ALL_PARAMS) for m in seen.values())
+        names = {m.param_id for m in seen.values()}
+        assert {"FORM_DIST_M", "FOLL_SYSID", "K1", "TAU_U_MAX_N", "FS_LEAD_ACT"} <= names
+        # PARAM_SET echoed with the new value
+        gcs.mav.param_set_send(7, 1, b"FORM_DIST_M", 7.5, mav.MAV_PARAM_TYPE_REAL32)
+        m = _recv(gcs, "PARAM_VALUE", cond=lambda m: m.param_id == "FORM_DIST_M")
+        assert m is not None and m.param_value == 7.5
+        gcs.mav.param_set_send(7, 1, b"FOLL_SYSID", 4.0, mav.MAV_PARAM_TYPE_INT32)  # C_CAST integer
+        m = _recv(gcs, "PARAM_VALUE", cond=lambda m: m.param_id == "FOLL_SYSID")
+        assert m is not None and m.param_value == 4.0 and m.param_type == mav.MAV_PARAM_TYPE_INT32
+        # bad values refused: the old value echoed, STATUSTEXT says why
+        for bad in (math.nan, -3.0):
+            gcs.mav.param_set_send(7, 1, b"FORM_DIST_M", bad, mav.MAV_PARAM_TYPE_REAL32)
+            echo, why = None, None
+            end = time.monotonic() + 5
+            while (echo is None or why is None) and time.monotonic() < end:
+                m = _recv(gcs, ["PARAM_VALUE", "STATUSTEXT"], 0.5)
+                if m is None:
+                    continue
+                if m.get_type() == "PARAM_VALUE" and m.param_id == "FORM_DIST_M":
+                    echo = m
+                elif m.get_type() == "STATUSTEXT" and "refused" in m.text:
+                    why = m
+            assert echo is not None and echo.param_value == 7.5, "old value echoed"
+            assert why is not None and "FORM_DIST_M" in why.text, "STATUSTEXT says why"
+        # addressed to another vehicle: ignored
+        gcs.mav.param_request_read_send(99, 1, b"FORM_DIST_M", -1)
+        assert _recv(gcs, "PARAM_VALUE", 1.0, cond=lambda m: m.param_id == "FORM_DIST_M") is None
+        # unknown command: exactly one UNSUPPORTED
+        gcs.mav.command_long_send(7, 1, mav.MAV_CMD_DO_SET_SERVO, 0, 1, 1500, 0, 0, 0, 0, 0)
+        ack = _recv(gcs, "COMMAND_ACK", cond=lambda m: m.command == mav.MAV_CMD_DO_SET_SERVO)
+        assert ack is not None and ack.result == mav.MAV_RESULT_UNSUPPORTED
+        assert _recv(gcs, "COMMAND_ACK", 1.0, cond=lambda m: m.command == mav.MAV_CMD_DO_SET_SERVO) is None
+        # mode change visible in the next heartbeat; COMMAND_INT works too
+        gcs.mav.command_int_send(7, 1, 0, mav.MAV_CMD_DO_SET_MODE, 0, 0, 1, 4, 0, 0, 0, 0, 0)
+        ack = _recv(gcs, "COMMAND_ACK", cond=lambda m: m.command == mav.MAV_CMD_DO_SET_MODE)
+        assert ack is not None and ack.result == mav.MAV_RESULT_ACCEPTED
+        assert _recv(gcs, "HEARTBEAT", 3.0, cond=lambda m: m.custom_mode == 4) is not None
+        # disarm, capabilities, missions
+        gcs.mav.command_long_send(7, 1, mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, 0, 0, 0, 0, 0, 0)
+        assert _recv(gcs, "HEARTBEAT", 3.0, cond=lambda m: not m.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED) is not None
+        gcs.mav.command_long_send(7, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0)
+        v = _recv(gcs, "AUTOPILOT_VERSION")
+        assert v is not None and v.capabilities & mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+        assert v.capabilities & mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
+        gcs.mav.mission_request_list_send(7, 1)
+        mc = _recv(gcs, "MISSION_COUNT")
+        assert mc is not None and mc.count == 0
+    finally:
+        rc, err = stop(ap, signal.SIGINT)
+    assert rc == 0, err[-2000:]
+    # persisted across a restart
+    ap = _start_single(tmp_path, port)
+    try:
+        assert _recv(gcs, "HEARTBEAT") is not None  # the GCS learns the new process's UDP address
+        gcs.mav.param_request_read_send(7, 1, b"FORM_DIST_M", -1)
+        m = _recv(gcs, "PARAM_VALUE", cond=lambda m: m.param_id == "FORM_DIST_M")
+        assert m is not None and m.param_value == 7.5
+        gcs.mav.param_request_read_send(7, 1, b"FOLL_SYSID", -1)
+        m = _recv(gcs, "PARAM_VALUE", cond=lambda m: m.param_id == "FOLL_SYSID")
+        assert m is not None and m.param_value == 4.0
+    finally:
+        stop(ap, signal.SIGINT)
+        gcs.close()
+
+
+def test_check_config_exit_codes(tmp_path):
+    cfg = write_vessel_config(tmp_path / "v.toml", 2, "follower", ["udpout:127.0.0.1:14550"], 7447, "realtime",
+                              tmp_path, {"FORM_DIST_M": 5.0})
+    p = subprocess.run([cli("usv-autopilot"), "--config", str(cfg), "--check-config"], capture_output=True, text=True)
+    assert p.returncode == 0 and "ok" in p.stdout
+    bad = tmp_path / "bad.toml"
+    bad.write_text(cfg.read_text().replace("sysid = 2", "sysid = 300").replace('"realtime"', '"fast"')
+                   .replace("FORM_DIST_M = 5.0", "FORM_DIST_M = -1.0"))
+    p = subprocess.run([cli("usv-autopilot"), "--config", str(bad), "--check-config"], capture_output=True, text=True)
+    assert p.returncode == 2
+    for field in ("vehicle.sysid", "loop.pacing", "params.FORM_DIST_M"):
+        assert field in p.stderr
+    v = subprocess.run([cli("usv-autopilot"), "--version"], capture_output=True, text=True)
+    assert v.returncode == 0 and "0.1.0" in v.stdout
