@@ -17,13 +17,20 @@ time of the own state that triggered the tick, and the leader's GLOBAL_POSITION_
 
 from __future__ import annotations
 
+import os
+
+os.environ.setdefault("MAVLINK20", "1")  # pymavlink picks the wire protocol from this at import: MAVLink 2
+
 import json
 import logging
 import math
 import threading
 import time
 
+from pathlib import Path
+
 from pymavlink import mavutil
+from pymavlink.dialects.v20 import common as mav
 
 from autopilot.config import AutopilotConfig, Pacing, Role
 from autopilot.control import FormationController, Geometry, VesselState
@@ -37,6 +44,26 @@ from autopilot.param_store import LeaderLostAction, ParamStore
 from autopilot.recorder import McapRecorder
 
 log = logging.getLogger("usv-autopilot")
+
+UNSIGNED_REFUSED = {mav.MAVLINK_MSG_ID_PARAM_SET, mav.MAVLINK_MSG_ID_COMMAND_LONG, mav.MAVLINK_MSG_ID_COMMAND_INT,
+                    mav.MAVLINK_MSG_ID_SETUP_SIGNING}
+
+
+def load_signing_key(path) -> bytes:
+    """32-byte MAVLink 2 secret: 64 hex characters, 32 raw bytes, or a passphrase (SHA-256 of it,
+    as MAVProxy's `signing setup PASSPHRASE` does)."""
+    import hashlib
+
+    raw = Path(path).read_bytes()
+    text = raw.strip()
+    if len(text) == 64:
+        try:
+            return bytes.fromhex(text.decode())
+        except (ValueError, UnicodeDecodeError):
+            pass
+    if len(raw) == 32:
+        return raw
+    return hashlib.sha256(text).digest()
 
 
 class AutopilotProcess:
@@ -59,6 +86,12 @@ class AutopilotProcess:
         self.conns = [mavutil.mavlink_connection(ep, source_system=cfg.sysid, source_component=1, dialect="common")
                       for ep in cfg.endpoints]
         self.send_lock = threading.Lock()
+        self.unsigned_refused = 0
+        if cfg.signing_key_file is not None:
+            key = load_signing_key(cfg.signing_key_file)  # never logged
+            for c in self.conns:
+                c.setup_signing(key, sign_outgoing=True, allow_unsigned_callback=self._allow_unsigned)
+            log.info("MAVLink 2 signing on (key from %s)", cfg.signing_key_file)
         self.vehicle = MavlinkVehicle(cfg.sysid, self.store, self._send_all, armed=cfg.arm_on_start,
                                       mode=Mode.FOLLOW, on_param_change=self._on_param_change)
         c = zenoh.Config()
@@ -138,6 +171,15 @@ class AutopilotProcess:
                     self.vehicle.counters["rejected_input"] += 1
                 continue
             self.vehicle.handle(msg, self._now())
+
+    def _allow_unsigned(self, mav_obj, msg_id: int) -> bool:
+        """With signing on, unsigned telemetry passes; unsigned PARAM_SET, COMMAND_* and
+        SETUP_SIGNING are refused and counted."""
+        if msg_id in UNSIGNED_REFUSED:
+            self.unsigned_refused += 1
+            self.vehicle.counters["unsigned_refused"] += 1
+            return False
+        return True
 
     def _send_all(self, msg) -> None:
         with self.send_lock:
@@ -325,6 +367,7 @@ class AutopilotProcess:
             if r.is_alive():
                 r.join(timeout=1.0)
         self.rec.add_metadata("counters", {"rejected_state": self.rejected_state,
+                                           "unsigned_refused": self.unsigned_refused,
                                            "overruns": self.loop_timer.overruns,
                                            **{k: v for k, v in self.vehicle.counters.items()}})
         self.rec.close()

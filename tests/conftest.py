@@ -13,3 +13,4 @@ def cli(name: str) -> str:
 
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+os.environ.setdefault("MAVLINK20", "1")  # test ground stations speak MAVLink 2 like the vehicles

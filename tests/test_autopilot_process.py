@@ -190,3 +190,37 @@ def test_check_config_exit_codes(tmp_path):
         assert field in p.stderr
     v = subprocess.run([cli("usv-autopilot"), "--version"], capture_output=True, text=True)
     assert v.returncode == 0 and "0.1.0" in v.stdout
+
+
+def test_signing_refuses_unsigned_commands_but_telemetry_flows(tmp_path):
+    port = free_port()
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    key = tmp_path / "key.txt"
+    key.write_text("correct horse battery staple\n")
+    cfg = write_vessel_config(tmp_path / "v7.toml", 7, "follower", [f"udpout:127.0.0.1:{port}"], free_port(),
+                              "realtime", logs, {"FORM_DIST_M": 5.0})
+    cfg.write_text(cfg.read_text().replace("[zenoh]", f'signing_key_file = "{key}"\n[zenoh]'))
+    gcs = _gcs(port)
+    ap = start_autopilot(cfg)
+    try:
+        assert _recv(gcs, "HEARTBEAT") is not None, "telemetry reaches an unsigned GCS"
+        gcs.mav.param_set_send(7, 1, b"FORM_DIST_M", 6.0, mav.MAV_PARAM_TYPE_REAL32)
+        gcs.mav.command_long_send(7, 1, mav.MAV_CMD_DO_SET_SERVO, 0, 1, 1500, 0, 0, 0, 0, 0)
+        assert _recv(gcs, ["PARAM_VALUE", "COMMAND_ACK"], 2.0) is None, "unsigned PARAM_SET / COMMAND refused"
+        import hashlib
+
+        gcs.setup_signing(hashlib.sha256(b"correct horse battery staple").digest(), sign_outgoing=True)
+        gcs.mav.param_set_send(7, 1, b"FORM_DIST_M", 6.0, mav.MAV_PARAM_TYPE_REAL32)
+        m = _recv(gcs, "PARAM_VALUE", cond=lambda m: m.param_id == "FORM_DIST_M")
+        assert m is not None and m.param_value == 6.0, "a signed PARAM_SET is accepted"
+    finally:
+        rc, err = stop(ap, signal.SIGINT)
+        gcs.close()
+    assert rc == 0
+    assert "correct horse" not in err and "battery" not in err, "the key is never logged"
+    from mcap.reader import make_reader
+
+    with open(logs / "autopilot-7.mcap", "rb") as f:
+        meta = {m.name: m.metadata for m in make_reader(f).iter_metadata()}
+    assert int(meta["counters"]["unsigned_refused"]) >= 2
