@@ -13,7 +13,7 @@ from plantproc import _wait_line, free_port
 
 
 def write_vessel_config(path: Path, sysid: int, role: str, endpoints: list[str], zenoh_port: int, pacing: str,
-                        log_dir: Path, params: dict) -> Path:
+                        log_dir: Path, params: dict, rate_hz: float = 50.0) -> Path:
     eps = ", ".join(f'"{e}"' for e in endpoints)
     extra = "\n".join(f"{k} = {v!r}" for k, v in params.items())
     path.write_text(f"""[vehicle]
@@ -24,7 +24,7 @@ endpoints = [{eps}]
 [zenoh]
 endpoint = "tcp/127.0.0.1:{zenoh_port}"
 [loop]
-rate_hz = 50.0
+rate_hz = {rate_hz!r}
 pacing = "{pacing}"
 [paths]
 log_dir = "{log_dir}"
@@ -45,7 +45,7 @@ def start_autopilot(config: Path) -> subprocess.Popen:
     return p
 
 
-def line_formation(tmp_path: Path, pacing: str = "lockstep"):
+def line_formation(tmp_path: Path, pacing: str = "lockstep", rate_hz: float = 50.0):
     """Configs for paper-line: virtual leader 1, followers 2 (starboard) and 3 (port)."""
     zport = free_port()
     peer = {2: free_port(), 3: free_port()}
@@ -54,11 +54,11 @@ def line_formation(tmp_path: Path, pacing: str = "lockstep"):
     logs.mkdir()
     cfgs = {1: write_vessel_config(tmp_path / "v1.toml", 1, "virtual-leader",
                                    [f"udpout:127.0.0.1:{gcs}"] + [f"udpout:127.0.0.1:{p}" for p in peer.values()],
-                                   zport, pacing, logs, {})}
+                                   zport, pacing, logs, {}, rate_hz)}
     for vid, ang in ((2, 90.0), (3, -90.0)):
         cfgs[vid] = write_vessel_config(tmp_path / f"v{vid}.toml", vid, "follower",
                                         [f"udpout:127.0.0.1:{gcs}", f"udpin:127.0.0.1:{peer[vid]}"], zport, pacing,
-                                        logs, {"FORM_DIST_M": 5.0, "FORM_ANG_DEG": ang})
+                                        logs, {"FORM_DIST_M": 5.0, "FORM_ANG_DEG": ang}, rate_hz)
     return zport, cfgs, logs
 
 

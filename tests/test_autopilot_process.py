@@ -224,3 +224,56 @@ def test_signing_refuses_unsigned_commands_but_telemetry_flows(tmp_path):
     with open(logs / "autopilot-7.mcap", "rb") as f:
         meta = {m.name: m.metadata for m in make_reader(f).iter_metadata()}
     assert int(meta["counters"]["unsigned_refused"]) >= 2
+
+
+def test_mavproxy_recognises_vessels_and_reads_their_parameters(tmp_path):
+    """MAVProxy, headless, on one UDP port shared by two vehicles: both detected, all params read."""
+    import shutil
+    import sys
+    from pathlib import Path
+
+    mavproxy = shutil.which("mavproxy.py", path=str(Path(sys.executable).parent))
+    assert mavproxy, "MAVProxy is a dev dependency"
+    port = free_port()
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    aps = []
+    for sysid in (7, 8):
+        cfg = write_vessel_config(tmp_path / f"v{sysid}.toml", sysid, "follower", [f"udpout:127.0.0.1:{port}"],
+                                  free_port(), "realtime", logs, {"FORM_DIST_M": float(sysid)})
+        aps.append(start_autopilot(cfg))
+    out = tmp_path / "mavproxy"
+    out.mkdir()
+    try:
+        proc = subprocess.Popen([sys.executable, mavproxy, f"--master=udpin:127.0.0.1:{port}", "--non-interactive",
+                                 "--target-system=7", "--cmd=set heartbeat 0; param fetch;"],
+                                cwd=out, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        text = ""
+        end = time.monotonic() + 45
+        import selectors
+
+        sel = selectors.DefaultSelector()
+        sel.register(proc.stdout, selectors.EVENT_READ)
+        while time.monotonic() < end and "Saved" not in text:
+            if sel.select(timeout=0.5):
+                line = proc.stdout.readline()
+                if not line:
+                    break
+                text += line
+        time.sleep(2.0)  # let it see the second vehicle's heartbeat too
+        proc.terminate()
+        try:
+            rest, _ = proc.communicate(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            rest, _ = proc.communicate()
+        text += rest or ""
+    finally:
+        for a in aps:
+            stop(a, signal.SIGINT)
+    assert "Detected vehicle 7:1" in text and "Detected vehicle 8:1" in text, text[-3000:]
+    assert "Mode FOLLOW" in text or "FOLLOW>" in text, "MAVProxy shows the mode by name"
+    assert f"Saved {len(ALL_PARAMS)} parameters" in text, text[-3000:]
+    parm = (out / "mav_7_1.parm").read_text().split("\n")
+    values = dict(line.split()[:2] for line in parm if line.strip())
+    assert float(values["FORM_DIST_M"]) == 7.0 and float(values["TAU_U_MAX_N"]) == 2e5
