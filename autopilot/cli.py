@@ -25,7 +25,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--check-config", action="store_true", help="validate the configuration and exit")
     ap.add_argument("--version", action="version", version=f"usv-autopilot {__version__}")
     ap.add_argument("--sysid", type=int)
-    ap.add_argument("--role", choices=("follower", "virtual-leader"))
+    ap.add_argument("--role", choices=("follower", "leader", "virtual-leader"))
     ap.add_argument("--endpoint", action="append", help="MAVLink endpoint (repeatable; replaces the file's list)")
     ap.add_argument("--zenoh", help="zenoh endpoint to connect to")
     ap.add_argument("--rate-hz", type=float)

@@ -24,8 +24,9 @@ from autopilot.control.params import ParamError
 
 
 class Role(enum.Enum):
-    FOLLOWER = "follower"
-    VIRTUAL_LEADER = "virtual-leader"
+    FOLLOWER = "follower"  # follows FOLL_SYSID's GLOBAL_POSITION_INT (a leader or another follower)
+    LEADER = "leader"  # flies LEAD_PATH on its own hull and broadcasts its position
+    VIRTUAL_LEADER = "virtual-leader"  # relays a kinematic vessel of the plant as a MAVLink vehicle
 
 
 class Pacing(enum.Enum):
@@ -117,7 +118,7 @@ def validate(doc: dict, source: str = "", base: Path = Path(".")) -> AutopilotCo
     try:
         role = Role(role_s)
     except ValueError:
-        problems.append(f"vehicle.role: {role_s!r} is not one of follower, virtual-leader")
+        problems.append(f"vehicle.role: {role_s!r} is not one of follower, leader, virtual-leader")
         role = Role.FOLLOWER
     arm = get("vehicle", "arm_on_start", "bool", True, required=False)
     endpoints = get("mavlink", "endpoints", "list", [])

@@ -103,7 +103,7 @@ class AutopilotProcess:
         self.state_sub = self.session.declare_subscriber(f"usv/{cfg.sysid}/state", self._on_state)
         self.cmd_pub = self.session.declare_publisher(f"usv/{cfg.sysid}/cmd")
         self.status_pub = self.session.declare_publisher(f"usv/{cfg.sysid}/status")
-        role = "autopilot" if cfg.role is Role.FOLLOWER else "virtual-leader"
+        role = "virtual-leader" if cfg.role is Role.VIRTUAL_LEADER else "autopilot"  # the plant waits for autopilots
         self.token = self.session.liveliness().declare_token(f"usv/{cfg.sysid}/alive/{role}")
         cfg.log_dir.mkdir(parents=True, exist_ok=True)
         self.rec = McapRecorder(cfg.log_dir / f"autopilot-{cfg.sysid}.mcap")
@@ -266,7 +266,10 @@ class AutopilotProcess:
         stale_own = own_msg is None or state_age > self.store.get("FS_STATE_TMO_S")
         own = None if own_msg is None else VesselState(own_msg.x_n_m, own_msg.y_e_m, own_msg.psi_rad, own_msg.u_ms,
                                                         own_msg.v_ms, own_msg.r_rads)
-        target, geom, mode_used = self._target(now, own, leader)
+        if self.cfg.role is Role.LEADER:
+            target, geom, mode_used = self._path_target(now, own)
+        else:
+            target, geom, mode_used = self._target(now, own, leader)
         tau_u = tau_r = 0.0
         st = None
         if not stale_own and self.vehicle.armed and target is not None:
@@ -324,6 +327,26 @@ class AutopilotProcess:
             grace.fix, grace._r_est, grace._yawspeed = f, self.tracker.yaw_rate(f.rx_time_s), None
             return grace.estimate(now), geom, CommandMode.COMMAND_MODE_FORMATION
         return self._hold(own), Geometry(0.0, 0.0), CommandMode.COMMAND_MODE_HOLD
+
+    def _path_target(self, now, own):
+        """Leader role: the moving point of LEAD_PATH, started where the control point is."""
+        if own is None or self.vehicle.mode is not Mode.FOLLOW:
+            return (None, Geometry(0.0, 0.0), CommandMode.COMMAND_MODE_MANUAL) if self.vehicle.mode is Mode.MANUAL \
+                else (self._hold(own), Geometry(0.0, 0.0), CommandMode.COMMAND_MODE_HOLD)
+        from autopilot.paths import Circle, StraightLine
+        from autopilot.param_store import LeaderPath
+
+        key = tuple(self.store.get(n) for n in ("LEAD_PATH", "LEAD_SPEED_MS", "LEAD_HDG_DEG", "LEAD_RADIUS_M", "LEAD_TURN"))
+        if getattr(self, "_path_key", None) != key:  # (re)start the path from here when a parameter changes
+            d = self.store.get("CP_OFFSET_M")
+            x0, y0 = own.x_m + d * math.cos(own.psi_rad), own.y_m + d * math.sin(own.psi_rad)
+            kind, speed, hdg, radius, turn = key
+            psi = math.radians(hdg)
+            self._path = (StraightLine(x0, y0, psi, speed) if kind == LeaderPath.LINE
+                          else Circle(x0, y0, psi, speed, radius, turn or 1))
+            self._path_key, self._path_t0 = key, now
+        self.hold_point = None
+        return VesselState(*self._path.state(now - self._path_t0)), Geometry(0.0, 0.0), CommandMode.COMMAND_MODE_FORMATION
 
     def _hold(self, own):
         """Station keeping: a stationary target where the control point was when HOLD began."""

@@ -277,3 +277,30 @@ def test_mavproxy_recognises_vessels_and_reads_their_parameters(tmp_path):
     parm = (out / "mav_7_1.parm").read_text().split("\n")
     values = dict(line.split()[:2] for line in parm if line.strip())
     assert float(values["FORM_DIST_M"]) == 7.0 and float(values["TAU_U_MAX_N"]) == 2e5
+
+
+def test_leader_role_flies_its_path_and_a_follower_follows_it_chain(tmp_path):
+    """Vessel 2 runs the `leader` role on a plant hull (a line at 2 m/s); vessel 3 follows sysid 2."""
+    zport, peer3, logs = free_port(), free_port(), tmp_path / "logs"
+    logs.mkdir()
+    lead = write_vessel_config(tmp_path / "v2.toml", 2, "leader", [f"udpout:127.0.0.1:{peer3}"], zport, "lockstep",
+                               logs, {"LEAD_PATH": 0, "LEAD_SPEED_MS": 2.0, "LEAD_HDG_DEG": 90.0})
+    foll = write_vessel_config(tmp_path / "v3.toml", 3, "follower", [f"udpin:127.0.0.1:{peer3}"], zport, "lockstep",
+                               logs, {"FOLL_SYSID": 2, "FORM_DIST_M": 8.0, "FORM_ANG_DEG": -90.0})
+    plant = start_plant(zport, "--scenario", "paper-line", "--pacing", "lockstep", "--duration", "60",
+                        "--wait-autopilots", "2", ready=False)
+    aps = [start_autopilot(lead), start_autopilot(foll)]
+    try:
+        _, err = plant.communicate(timeout=180)
+    finally:
+        for a in aps:
+            stop(a, signal.SIGTERM)
+    assert plant.returncode == 0 and "lockstep timeouts 0" in err
+    m2, s2 = follower_log_metrics(logs / "autopilot-2.mcap", 2, 0.0, 0.0)
+    st = s2["state"]
+    # the leader's control point ends on its path: east-going line through its start point
+    x0 = 0.1 + 10.0 * math.cos(math.pi / 2)  # control point (d = 10 m) x at start
+    assert abs(st[-1, 0] + 10.0 * math.cos(st[-1, 2]) - x0) < 0.2, "on the line (cross-track)"
+    assert abs(st[-1, 3] - 2.0) < 0.1 and abs(math.remainder(st[-1, 2] - math.pi / 2, 2 * math.pi)) < 0.05
+    m3, s3 = follower_log_metrics(logs / "autopilot-3.mcap", 3, 8.0, -math.pi / 2)
+    assert m3["settle_distance_s"] is not None and m3["rms_distance_m"] < 0.5, m3
