@@ -146,9 +146,9 @@ class MavlinkVehicle:
             return False
         return True
 
-    def _param_value(self, index: int) -> None:
+    def _param_value(self, index: int, encoding: ParamEncoding | None = None) -> None:
         spec = ALL_PARAMS[index]
-        value = encode(spec, self.store.get(spec.name), self.encoding)
+        value = encode(spec, self.store.get(spec.name), encoding or self.encoding)
         self.send(self.enc.param_value_encode(spec.name.encode(), value, mav_type(spec), len(ALL_PARAMS), index))
 
     # --- incoming ------------------------------------------------------------------------
@@ -203,14 +203,19 @@ class MavlinkVehicle:
             self.counters["rejected_param"] += 1
             self.statustext(f"PARAM_SET {name}: unknown parameter", mav.MAV_SEVERITY_WARNING)
             return
+        enc = self.encoding
+        if ptype != mav.MAV_PARAM_TYPE_REAL32 and math.isfinite(value) and value != 0.0 and abs(value) < 1.2e-38:
+            # A denormal float in an integer PARAM_SET is an integer's bytes: a BYTEWISE client
+            # (MAVSDK, QGC on PX4). Decode and echo in its encoding; integral values are C_CAST.
+            enc = ParamEncoding.BYTEWISE
         try:
-            self.store.set(spec.name, decode(spec, value, ptype, self.encoding))
+            self.store.set(spec.name, decode(spec, value, ptype, enc))
             changed = True
         except ParamError as exc:
             self.counters["rejected_param"] += 1
             self.statustext(f"PARAM_SET refused: {exc}"[:50], mav.MAV_SEVERITY_WARNING)
             changed = False
-        self._param_value(self.store.index_of(spec.name))  # always echo the current value
+        self._param_value(self.store.index_of(spec.name), enc)  # always echo the current value
         if changed and self.on_param_change:
             self.on_param_change(spec.name)
 

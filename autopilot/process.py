@@ -45,6 +45,10 @@ from autopilot.recorder import McapRecorder
 
 log = logging.getLogger("usv-autopilot")
 
+# ControllerStatus fields copied from the controller's status record (NaN when it did not run)
+STATUS_COPY = ("e_x_m", "e_y_m", "e_psi_rad", "dist_m", "angle_rad", "v_x", "v_y", "v_psi", "gamma_u_ms",
+               "gamma_v_ms", "gamma_r_rads", "s_surge", "s_yaw", "r_ref_rads", "tau_u_unsat_n", "tau_r_unsat_nm")
+
 UNSIGNED_REFUSED = {mav.MAVLINK_MSG_ID_PARAM_SET, mav.MAVLINK_MSG_ID_COMMAND_LONG, mav.MAVLINK_MSG_ID_COMMAND_INT,
                     mav.MAVLINK_MSG_ID_SETUP_SIGNING}
 
@@ -288,6 +292,12 @@ class AutopilotProcess:
         self.rec.write(f"usv/{self.cfg.sysid}/cmd", cmd_msg, stamp, wall)
         if own_msg is not None:
             self.rec.write(f"usv/{self.cfg.sysid}/state_in", own_msg, stamp, wall)
+        if target is not None:  # what the controller tracked: the leader estimate, hold point or path point
+            self.rec.write(f"usv/{self.cfg.sysid}/target", VesselStateMsg(
+                schema_version=SCHEMA_VERSION, vessel_id=self.store.get("FOLL_SYSID"), stamp_ns=stamp, seq=self.seq,
+                tick=own_msg.tick if own_msg is not None else 0, x_n_m=target.x_m, y_e_m=target.y_m,
+                psi_rad=target.psi_rad, u_ms=target.u_ms, v_ms=target.v_ms, r_rads=target.r_rads,
+                kinematic=True), stamp, wall)
         telem = self._telemetry(own_msg)
         if st is not None:
             telem.dist_err_m = st.dist_m - geom.dist_m
@@ -373,15 +383,11 @@ class AutopilotProcess:
                              compute_ns=compute_ns,
                              leader_age_ns=int(min(leader_age, 1e9) * 1e9) if math.isfinite(leader_age) else -1,
                              state_age_ns=int(min(state_age, 1e9) * 1e9) if math.isfinite(state_age) else -1)
-        if st is None:
-            for f in ("e_x_m", "e_y_m", "e_psi_rad", "dist_m", "angle_rad", "v_x", "v_y", "v_psi", "gamma_u_ms",
-                      "gamma_v_ms", "gamma_r_rads", "s_surge", "s_yaw", "r_ref_rads"):
-                setattr(m, f, nan)
-        else:
-            for f in ("e_x_m", "e_y_m", "e_psi_rad", "dist_m", "angle_rad", "v_x", "v_y", "v_psi", "gamma_u_ms",
-                      "gamma_v_ms", "gamma_r_rads", "s_surge", "s_yaw", "r_ref_rads"):
-                setattr(m, f, float(getattr(st, f)))
+        for f in STATUS_COPY:
+            setattr(m, f, nan if st is None else float(getattr(st, f)))
+        if st is not None:
             m.sat_u, m.sat_r, m.fault = bool(st.sat_u), bool(st.sat_r), bool(st.fault)
+        m.mode, m.failsafe, m.overruns = int(self.vehicle.mode), self.failsafe, self.loop_timer.overruns
         return m
 
     def close(self) -> None:

@@ -120,6 +120,12 @@ def test_real_mavlink_client_params_commands_modes(tmp_path):
         gcs.mav.param_set_send(7, 1, b"FOLL_SYSID", 4.0, mav.MAV_PARAM_TYPE_INT32)  # C_CAST integer
         m = _recv(gcs, "PARAM_VALUE", cond=lambda m: m.param_id == "FOLL_SYSID")
         assert m is not None and m.param_value == 4.0 and m.param_type == mav.MAV_PARAM_TYPE_INT32
+        import struct
+
+        as_bytes = struct.unpack("<f", struct.pack("<i", 2))[0]  # BYTEWISE integer 2 (MAVSDK style)
+        gcs.mav.param_set_send(7, 1, b"FS_LEAD_ACT", as_bytes, mav.MAV_PARAM_TYPE_INT32)
+        m = _recv(gcs, "PARAM_VALUE", cond=lambda m: m.param_id == "FS_LEAD_ACT")
+        assert m is not None and struct.unpack("<i", struct.pack("<f", m.param_value))[0] == 2, "echoed bytewise"
         # bad values refused: the old value echoed, STATUSTEXT says why
         for bad in (math.nan, -3.0):
             gcs.mav.param_set_send(7, 1, b"FORM_DIST_M", bad, mav.MAV_PARAM_TYPE_REAL32)

@@ -5,7 +5,7 @@ from typing import ClassVar as _ClassVar, Optional as _Optional
 DESCRIPTOR: _descriptor.FileDescriptor
 
 class ControllerStatus(_message.Message):
-    __slots__ = ("schema_version", "vessel_id", "stamp_ns", "seq", "e_x_m", "e_y_m", "e_psi_rad", "dist_m", "angle_rad", "v_x", "v_y", "v_psi", "gamma_u_ms", "gamma_v_ms", "gamma_r_rads", "s_surge", "s_yaw", "r_ref_rads", "tau_u_n", "tau_r_nm", "sat_u", "sat_r", "fault", "tick", "deadline_ns", "lateness_ns", "compute_ns", "leader_age_ns", "state_age_ns")
+    __slots__ = ("schema_version", "vessel_id", "stamp_ns", "seq", "e_x_m", "e_y_m", "e_psi_rad", "dist_m", "angle_rad", "v_x", "v_y", "v_psi", "gamma_u_ms", "gamma_v_ms", "gamma_r_rads", "s_surge", "s_yaw", "r_ref_rads", "tau_u_n", "tau_r_nm", "sat_u", "sat_r", "fault", "tick", "deadline_ns", "lateness_ns", "compute_ns", "leader_age_ns", "state_age_ns", "tau_u_unsat_n", "tau_r_unsat_nm", "mode", "failsafe", "overruns")
     SCHEMA_VERSION_FIELD_NUMBER: _ClassVar[int]
     VESSEL_ID_FIELD_NUMBER: _ClassVar[int]
     STAMP_NS_FIELD_NUMBER: _ClassVar[int]
@@ -35,6 +35,11 @@ class ControllerStatus(_message.Message):
     COMPUTE_NS_FIELD_NUMBER: _ClassVar[int]
     LEADER_AGE_NS_FIELD_NUMBER: _ClassVar[int]
     STATE_AGE_NS_FIELD_NUMBER: _ClassVar[int]
+    TAU_U_UNSAT_N_FIELD_NUMBER: _ClassVar[int]
+    TAU_R_UNSAT_NM_FIELD_NUMBER: _ClassVar[int]
+    MODE_FIELD_NUMBER: _ClassVar[int]
+    FAILSAFE_FIELD_NUMBER: _ClassVar[int]
+    OVERRUNS_FIELD_NUMBER: _ClassVar[int]
     schema_version: int
     vessel_id: int
     stamp_ns: int
@@ -64,4 +69,9 @@ class ControllerStatus(_message.Message):
     compute_ns: int
     leader_age_ns: int
     state_age_ns: int
-    def __init__(self, schema_version: _Optional[int] = ..., vessel_id: _Optional[int] = ..., stamp_ns: _Optional[int] = ..., seq: _Optional[int] = ..., e_x_m: _Optional[float] = ..., e_y_m: _Optional[float] = ..., e_psi_rad: _Optional[float] = ..., dist_m: _Optional[float] = ..., angle_rad: _Optional[float] = ..., v_x: _Optional[float] = ..., v_y: _Optional[float] = ..., v_psi: _Optional[float] = ..., gamma_u_ms: _Optional[float] = ..., gamma_v_ms: _Optional[float] = ..., gamma_r_rads: _Optional[float] = ..., s_surge: _Optional[float] = ..., s_yaw: _Optional[float] = ..., r_ref_rads: _Optional[float] = ..., tau_u_n: _Optional[float] = ..., tau_r_nm: _Optional[float] = ..., sat_u: _Optional[bool] = ..., sat_r: _Optional[bool] = ..., fault: _Optional[bool] = ..., tick: _Optional[int] = ..., deadline_ns: _Optional[int] = ..., lateness_ns: _Optional[int] = ..., compute_ns: _Optional[int] = ..., leader_age_ns: _Optional[int] = ..., state_age_ns: _Optional[int] = ...) -> None: ...
+    tau_u_unsat_n: float
+    tau_r_unsat_nm: float
+    mode: int
+    failsafe: bool
+    overruns: int
+    def __init__(self, schema_version: _Optional[int] = ..., vessel_id: _Optional[int] = ..., stamp_ns: _Optional[int] = ..., seq: _Optional[int] = ..., e_x_m: _Optional[float] = ..., e_y_m: _Optional[float] = ..., e_psi_rad: _Optional[float] = ..., dist_m: _Optional[float] = ..., angle_rad: _Optional[float] = ..., v_x: _Optional[float] = ..., v_y: _Optional[float] = ..., v_psi: _Optional[float] = ..., gamma_u_ms: _Optional[float] = ..., gamma_v_ms: _Optional[float] = ..., gamma_r_rads: _Optional[float] = ..., s_surge: _Optional[float] = ..., s_yaw: _Optional[float] = ..., r_ref_rads: _Optional[float] = ..., tau_u_n: _Optional[float] = ..., tau_r_nm: _Optional[float] = ..., sat_u: _Optional[bool] = ..., sat_r: _Optional[bool] = ..., fault: _Optional[bool] = ..., tick: _Optional[int] = ..., deadline_ns: _Optional[int] = ..., lateness_ns: _Optional[int] = ..., compute_ns: _Optional[int] = ..., leader_age_ns: _Optional[int] = ..., state_age_ns: _Optional[int] = ..., tau_u_unsat_n: _Optional[float] = ..., tau_r_unsat_nm: _Optional[float] = ..., mode: _Optional[int] = ..., failsafe: _Optional[bool] = ..., overruns: _Optional[int] = ...) -> None: ...
