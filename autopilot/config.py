@@ -7,6 +7,7 @@
     [paths]     log_dir (MCAP), param_file (persistent parameters)
     [geodesy]   origin_lat_deg, origin_lon_deg (must match the plant's / the boat's local frame)
     [params]    initial parameter values by name (FORM_DIST_M = 5.0 ...); the param file wins
+    [leader]    waypoints = [[x_n_m, y_e_m], ...] for the leader role's LEAD_PATH = waypoints
 
 ``validate`` returns every problem at once, one message per field (``--check-config``).
 """
@@ -55,6 +56,7 @@ class AutopilotConfig:
     arm_on_start: bool = True
     signing_key_file: Path | None = None
     params: dict[str, Any] = field(default_factory=dict)
+    waypoints: list[tuple[float, float]] = field(default_factory=list)
     source: str = ""
 
 
@@ -66,6 +68,7 @@ _KNOWN = {
     "paths": {"log_dir", "param_file"},
     "geodesy": {"origin_lat_deg", "origin_lon_deg"},
     "params": None,  # any parameter name, checked against the table
+    "leader": {"waypoints"},
 }
 _ENDPOINT_PREFIXES = ("udpin:", "udpout:", "udp:", "tcp:", "tcpin:", "udpbcast:")
 
@@ -146,6 +149,13 @@ def validate(doc: dict, source: str = "", base: Path = Path(".")) -> AutopilotCo
         problems.append(f"geodesy.origin_lat_deg: {lat} outside [-89, 89]")
     if lon is not None and not -180 <= lon <= 180:
         problems.append(f"geodesy.origin_lon_deg: {lon} outside [-180, 180]")
+    wps = doc.get("leader", {}).get("waypoints", [])
+    if not (isinstance(wps, list) and all(isinstance(p, list) and len(p) == 2 and all(
+            isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in p) for p in wps)):
+        problems.append("leader.waypoints: expected a list of [x_n_m, y_e_m] pairs")
+        wps = []
+    elif len(wps) == 1:
+        problems.append("leader.waypoints: at least two points are needed")
     params = doc.get("params", {})
     from autopilot.param_store import ParamStore
 
@@ -164,5 +174,6 @@ def validate(doc: dict, source: str = "", base: Path = Path(".")) -> AutopilotCo
         sysid=sysid, role=role, endpoints=list(endpoints), zenoh_endpoint=zen, rate_hz=float(rate), pacing=pacing,
         log_dir=path_of(log_dir), param_file=path_of(param_file), origin_lat_deg=float(lat),
         origin_lon_deg=float(lon), arm_on_start=arm, signing_key_file=path_of(key_file),
-        params={k.upper(): v for k, v in params.items()}, source=source,
+        params={k.upper(): v for k, v in params.items()}, waypoints=[(float(a), float(b)) for a, b in wps],
+        source=source,
     )

@@ -40,6 +40,7 @@ class LeaderPath(enum.IntEnum):
 
     LINE = 0
     CIRCLE = 1
+    WAYPOINTS = 2  # the vessel file's [leader] waypoints (local NED, m), joined by LEAD_RADIUS_M turns
 
 
 class LeaderLostAction(enum.IntEnum):
@@ -63,10 +64,11 @@ VEHICLE_PARAM_TABLE: tuple[ParamSpec, ...] = (
               "leader-lost action: hold / stop / continue on last leader motion for FS_GRACE_S"),
     _f("FS_GRACE_S", 3.0, "s", 0.0, 60.0, "continue action: how long to extrapolate the lost leader"),
     _f("FS_STATE_TMO_S", 0.3, "s", 0.02, 10.0, "own state older than this -> zero command"),
-    ParamSpec("LEAD_PATH", LeaderPath, LeaderPath.LINE, "", 0, 1, "leader role: path to fly, line or circle"),
+    ParamSpec("LEAD_PATH", LeaderPath, LeaderPath.LINE, "", 0, 2,
+              "leader role: path to fly: line, circle, or the vessel file's waypoints"),
     _f("LEAD_SPEED_MS", 2.0, "m/s", 0.0, 8.0, "leader role: speed along the path"),
     _f("LEAD_HDG_DEG", 90.0, "deg", -360.0, 360.0, "leader role: initial course of the path (from north, clockwise)"),
-    _f("LEAD_RADIUS_M", 30.0, "m", 5.0, 10000.0, "leader role: circle radius"),
+    _f("LEAD_RADIUS_M", 30.0, "m", 5.0, 10000.0, "leader role: circle radius / turn radius between waypoints"),
     ParamSpec("LEAD_TURN", int, 1, "", -1, 1, "leader role: circle direction, +1 starboard (clockwise), -1 port"),
 )
 

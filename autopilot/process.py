@@ -343,8 +343,8 @@ class AutopilotProcess:
         if own is None or self.vehicle.mode is not Mode.FOLLOW:
             return (None, Geometry(0.0, 0.0), CommandMode.COMMAND_MODE_MANUAL) if self.vehicle.mode is Mode.MANUAL \
                 else (self._hold(own), Geometry(0.0, 0.0), CommandMode.COMMAND_MODE_HOLD)
-        from autopilot.paths import Circle, StraightLine
         from autopilot.param_store import LeaderPath
+        from autopilot.paths import Circle, StraightLine, Waypoints
 
         key = tuple(self.store.get(n) for n in ("LEAD_PATH", "LEAD_SPEED_MS", "LEAD_HDG_DEG", "LEAD_RADIUS_M", "LEAD_TURN"))
         if getattr(self, "_path_key", None) != key:  # (re)start the path from here when a parameter changes
@@ -352,8 +352,15 @@ class AutopilotProcess:
             x0, y0 = own.x_m + d * math.cos(own.psi_rad), own.y_m + d * math.sin(own.psi_rad)
             kind, speed, hdg, radius, turn = key
             psi = math.radians(hdg)
-            self._path = (StraightLine(x0, y0, psi, speed) if kind == LeaderPath.LINE
-                          else Circle(x0, y0, psi, speed, radius, turn or 1))
+            if kind == LeaderPath.WAYPOINTS and len(self.cfg.waypoints) >= 2 and speed > 0:
+                # from the control point to the first waypoint, then along the list
+                self._path = Waypoints(((x0, y0), *self.cfg.waypoints), speed, radius)
+            elif kind == LeaderPath.CIRCLE:
+                self._path = Circle(x0, y0, psi, speed, radius, turn or 1)
+            else:
+                if kind == LeaderPath.WAYPOINTS:
+                    log.warning("LEAD_PATH = waypoints but the vessel file has fewer than 2: flying a line")
+                self._path = StraightLine(x0, y0, psi, speed)
             self._path_key, self._path_t0 = key, now
         self.hold_point = None
         return VesselState(*self._path.state(now - self._path_t0)), Geometry(0.0, 0.0), CommandMode.COMMAND_MODE_FORMATION

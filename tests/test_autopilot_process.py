@@ -2,6 +2,8 @@
 
 import math
 import signal
+
+import numpy as np
 import subprocess
 import time
 
@@ -154,6 +156,16 @@ def test_real_mavlink_client_params_commands_modes(tmp_path):
         ack = _recv(gcs, "COMMAND_ACK", cond=lambda m: m.command == mav.MAV_CMD_DO_SET_MODE)
         assert ack is not None and ack.result == mav.MAV_RESULT_ACCEPTED
         assert _recv(gcs, "HEARTBEAT", 3.0, cond=lambda m: m.custom_mode == 4) is not None
+        # stream rate set by SET_MESSAGE_INTERVAL (SYS_STATUS to 10 Hz), NaN in unused params is fine
+        gcs.mav.command_long_send(7, 1, mav.MAV_CMD_SET_MESSAGE_INTERVAL, 0, mav.MAVLINK_MSG_ID_SYS_STATUS, 100000,
+                                  math.nan, math.nan, math.nan, math.nan, 0)
+        ack = _recv(gcs, "COMMAND_ACK", cond=lambda m: m.command == mav.MAV_CMD_SET_MESSAGE_INTERVAL)
+        assert ack is not None and ack.result == mav.MAV_RESULT_ACCEPTED
+        n, t_end = 0, time.monotonic() + 2.0
+        while time.monotonic() < t_end:
+            if _recv(gcs, "SYS_STATUS", 0.3) is not None:
+                n += 1
+        assert 14 <= n <= 26, n  # ~20 in 2 s (the default is 1 Hz)
         # disarm, capabilities, missions
         gcs.mav.command_long_send(7, 1, mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, 0, 0, 0, 0, 0, 0)
         assert _recv(gcs, "HEARTBEAT", 3.0, cond=lambda m: not m.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED) is not None
@@ -283,6 +295,35 @@ def test_mavproxy_recognises_vessels_and_reads_their_parameters(tmp_path):
     parm = (out / "mav_7_1.parm").read_text().split("\n")
     values = dict(line.split()[:2] for line in parm if line.strip())
     assert float(values["FORM_DIST_M"]) == 7.0 and float(values["TAU_U_MAX_N"]) == 2e5
+
+
+def test_leader_role_waypoints(tmp_path):
+    """LEAD_PATH = waypoints: the leader hull visits the vessel file's waypoints."""
+    zport, logs = free_port(), tmp_path / "logs"
+    logs.mkdir()
+    lead = write_vessel_config(tmp_path / "v2.toml", 2, "leader", [f"udpout:127.0.0.1:{free_port()}"], zport,
+                               "lockstep", logs, {"LEAD_PATH": 2, "LEAD_SPEED_MS": 2.0, "LEAD_RADIUS_M": 15.0})
+    lead.write_text(lead.read_text() + "[leader]\nwaypoints = [[40.0, 12.0], [40.0, 80.0], [0.0, 80.0]]\n")
+    p = subprocess.run([cli("usv-autopilot"), "--config", str(lead), "--check-config"], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    plant = start_plant(zport, "--scenario", "paper-line", "--pacing", "lockstep", "--duration", "120",
+                        "--wait-autopilots", "2", ready=False)
+    aps = [start_autopilot(lead)]
+    # the scenario's second hull has no autopilot: a scripted zero-command stand-in keeps lockstep going
+    from plantproc import start_publisher
+
+    aps.append(start_publisher(zport, 3, "--lockstep"))
+    try:
+        _, err = plant.communicate(timeout=180)
+    finally:
+        for a in aps:
+            stop(a, signal.SIGTERM)
+    assert plant.returncode == 0
+    _, s2 = follower_log_metrics(logs / "autopilot-2.mcap", 2, 0.0, 0.0)
+    st = s2["state"]
+    cp = st[:, :2] + 10.0 * np.column_stack([np.cos(st[:, 2]), np.sin(st[:, 2])])
+    for wx, wy in ((40.0, 80.0), (0.0, 80.0)):
+        assert np.min(np.hypot(cp[:, 0] - wx, cp[:, 1] - wy)) < 15.0 + 1.0, (wx, wy)  # within the turn radius
 
 
 def test_leader_role_flies_its_path_and_a_follower_follows_it_chain(tmp_path):
