@@ -402,6 +402,7 @@ class AutopilotProcess:
         for r in self.readers:
             if r.is_alive():
                 r.join(timeout=1.0)
+        self.rec.add_metadata("params", {k: (int(v) if isinstance(v, bool) else v) for k, v in self.store.values.items()})
         self.rec.add_metadata("counters", {"rejected_state": self.rejected_state,
                                            "unsigned_refused": self.unsigned_refused,
                                            "overruns": self.loop_timer.overruns,

@@ -316,3 +316,46 @@ def build(doc: dict) -> Scenario:
         leader_id=int(lead["id"]), leader_path=path, followers=tuple(followers), controller=params,
         plant={k: float(v) for k, v in doc["plant"].items()}, raw=raw,
     )
+
+
+def dump_toml(doc: dict) -> str:
+    """Write a scenario document back as TOML (scalars, tables, arrays of tables, arrays of
+    numbers/arrays); ``load_document`` of the result gives the same document."""
+    import json
+
+    def scalar(v) -> str:
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, int):
+            return str(v)
+        if isinstance(v, float):
+            if math.isinf(v):
+                return "inf" if v > 0 else "-inf"
+            if math.isnan(v):
+                return "nan"
+            return repr(v)
+        if isinstance(v, str):
+            return json.dumps(v)
+        if isinstance(v, list):
+            return "[" + ", ".join(scalar(x) for x in v) + "]"
+        raise TypeError(f"cannot write {v!r} to TOML")
+
+    lines: list[str] = []
+
+    def table(prefix: str, d: dict) -> None:
+        plain = {k: v for k, v in d.items() if not isinstance(v, dict) and not (isinstance(v, list) and v and isinstance(v[0], dict))}
+        if prefix:
+            lines.append(f"\n[{prefix}]")
+        for k, v in plain.items():
+            lines.append(f"{k} = {scalar(v)}")
+        for k, v in d.items():
+            if isinstance(v, dict):
+                table(f"{prefix}.{k}" if prefix else k, v)
+            elif isinstance(v, list) and v and isinstance(v[0], dict):
+                for item in v:
+                    lines.append(f"\n[[{prefix + '.' if prefix else ''}{k}]]")
+                    for kk, vv in item.items():
+                        lines.append(f"{kk} = {scalar(vv)}")
+
+    table("", doc)
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,124 @@
+"""Read a SITL run's MCAP logs back: per-follower series from the autopilots' logs, and the
+metrics / figures of ``usv-sim run`` computed from them (same metrics.json schema)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+
+
+@dataclass
+class FollowerLog:
+    sysid: int
+    role: str
+    t_s: np.ndarray  # sim time of each loop tick
+    dist_m: np.ndarray
+    angle_rad: np.ndarray
+    state: np.ndarray  # (K, 6) own state used
+    tau: np.ndarray  # (K, 2) command after limits
+    target: np.ndarray  # (K, 6) tracked target (leader estimate), NaN when none
+    mode: np.ndarray
+    lateness_ms: np.ndarray
+    compute_ms: np.ndarray
+    failsafe: np.ndarray
+    params: dict = field(default_factory=dict)
+    counters: dict = field(default_factory=dict)
+
+    @property
+    def geometry(self):
+        from autopilot.control import Geometry
+
+        return Geometry(float(self.params.get("FORM_DIST_M", "nan")), math.radians(float(self.params.get("FORM_ANG_DEG", "nan"))))
+
+
+def read_autopilot_log(path: str | Path) -> FollowerLog:
+    from mcap.reader import make_reader
+
+    from autopilot.msgs import ControllerStatus, VesselState
+
+    rows = []  # one per loop tick: [status, state_in or None, target or None], in write order
+    with open(path, "rb") as f:
+        r = make_reader(f)
+        meta = {m.name: dict(m.metadata) for m in r.iter_metadata()}
+        sysid = int(meta.get("config", {}).get("sysid", 0))
+        for _, ch, m in r.iter_messages(log_time_order=False):
+            if ch.topic.endswith("/status"):
+                rows.append([ControllerStatus.FromString(m.data), None, None])
+            elif ch.topic.endswith("/state_in") and rows:
+                rows[-1][1] = VesselState.FromString(m.data)
+            elif ch.topic.endswith("/target") and rows:
+                rows[-1][2] = VesselState.FromString(m.data)
+    rows = [r_ for r_ in rows if r_[1] is not None]
+    st = [r_[0] for r_ in rows]
+    states = [r_[1] for r_ in rows]
+    nan6 = [math.nan] * 6
+
+    def vec(v):
+        return [v.x_n_m, v.y_e_m, v.psi_rad, v.u_ms, v.v_ms, v.r_rads]
+
+    return FollowerLog(
+        sysid=sysid, role=meta.get("config", {}).get("role", "?"),
+        t_s=np.array([s.stamp_ns * 1e-9 for s in states]),
+        dist_m=np.array([s.dist_m for s in st]), angle_rad=np.array([s.angle_rad for s in st]),
+        state=np.array([vec(s) for s in states]).reshape(-1, 6),
+        tau=np.array([[s.tau_u_n, s.tau_r_nm] for s in st]).reshape(-1, 2),
+        target=np.array([vec(r_[2]) if r_[2] is not None else nan6 for r_ in rows]).reshape(-1, 6),
+        mode=np.array([s.mode for s in st]), lateness_ms=np.array([s.lateness_ns * 1e-6 for s in st]),
+        compute_ms=np.array([s.compute_ns * 1e-6 for s in st]),
+        failsafe=np.array([s.failsafe for s in st]),
+        params=meta.get("params", {}), counters=meta.get("counters", {}),
+    )
+
+
+def follower_logs(log_dir: str | Path) -> list[FollowerLog]:
+    out = []
+    for p in sorted(Path(log_dir).glob("autopilot-*.mcap"), key=lambda p: int(p.stem.split("-")[1])):
+        lg = read_autopilot_log(p)
+        if lg.role in ("follower", "leader") and len(lg.t_s):
+            out.append(lg)
+    return out
+
+
+def metrics_from_logs(log_dir: str | Path, scenario: str = "sitl") -> tuple[dict, object, object]:
+    """metrics.json for a SITL run, plus a (result, scenario)-like pair for the figures."""
+    from sitl_plant.metrics import vessel_metrics
+
+    logs = [lg for lg in follower_logs(log_dir) if lg.role == "follower"]
+    if not logs:
+        raise FileNotFoundError(f"{log_dir}: no follower autopilot-*.mcap with data")
+    out = {"scenario": scenario, "controller": "autopilot (practical preset unless changed)", "stable": True,
+           "vessels": {}, "loop": {}}
+    for lg in logs:
+        ok = np.isfinite(lg.dist_m)
+        g = lg.geometry
+        if not ok.any():
+            continue
+        out["vessels"][str(lg.sysid)] = vessel_metrics(lg.t_s[ok], lg.dist_m[ok], lg.angle_rad[ok], g.dist_m, g.angle_rad,
+                                                       lg.state[ok], lg.tau[ok])
+        lat = lg.lateness_ms[10:] if len(lg.lateness_ms) > 20 else lg.lateness_ms
+        out["loop"][str(lg.sysid)] = {
+            "ticks": int(len(lg.t_s)), "overruns": int(float(lg.counters.get("overruns", 0))),
+            "lateness_p50_ms": float(np.median(lat)), "lateness_p99_ms": float(np.percentile(lat, 99)),
+            "lateness_max_ms": float(np.max(lat)), "compute_p99_ms": float(np.percentile(lg.compute_ms, 99)),
+        }
+        if not np.all(np.isfinite(lg.state)):
+            out["stable"] = False
+    # align every follower on the first one's tick times for the figures
+    t = logs[0].t_s
+    def interp(lg, arr):
+        return np.column_stack([np.interp(t, lg.t_s, arr[:, j]) for j in range(arr.shape[1])])
+    state = np.stack([interp(lg, lg.state) for lg in logs], axis=1)
+    tau = np.stack([interp(lg, lg.tau) for lg in logs], axis=1)
+    tgt = logs[0].target
+    res = SimpleNamespace(
+        t_s=t, leader=tgt, follower_ids=[lg.sysid for lg in logs], state=state, tau=tau,
+        status={"dist_m": np.stack([np.interp(t, lg.t_s, lg.dist_m) for lg in logs], axis=1),
+                "angle_rad": np.stack([np.interp(t, lg.t_s, np.unwrap(lg.angle_rad)) for lg in logs], axis=1)},
+    )
+    scn = SimpleNamespace(name=scenario, leader_id=int(float(logs[0].params.get("FOLL_SYSID", 1))),
+                          followers=[SimpleNamespace(vessel_id=lg.sysid, geometry=lg.geometry) for lg in logs])
+    return out, res, scn

@@ -1,0 +1,254 @@
+"""``usv-swarm`` (behind ``deploy/sitl/swarm.sh``): launch a whole SITL formation.
+
+    usv-swarm [--scenario paper-line|paper-circle|FILE] [-n N] [--lockstep] [--speedup X]
+              [--duration S] [--log-dir DIR] [--gcs-port 14550] [--zenoh-port 7447]
+              [--peer-base-port 14600]
+
+Starts, each with its own config file and log in the run's log directory:
+  the plant (usv-plant, scenario written to DIR/scenario.toml with N followers),
+  the leader (usv-autopilot, role virtual-leader, relaying the plant's kinematic leader),
+  N followers (usv-autopilot, role follower, sysids leader+1 ...),
+waits until each says "ready", prints how to connect a ground station, and runs until Ctrl-C,
+SIGTERM or the end of --duration. Then it stops every process it started (by PID, autopilots
+first, then the plant), waits for their logs to close, and prints a summary per follower from
+the MCAP logs (also DIR/metrics.json). A process that dies early is reported with the tail of
+its output and the exit code is 1.
+
+N other than the scenario's own follower count generates a V: follower i at 6 (i // 2 + 1) m,
++-135 deg from the leader's heading (starboard for even i), starting 3 m behind its slot.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from datetime import datetime
+from pathlib import Path
+
+import numpy as np
+
+BIN = Path(sys.executable).parent
+
+
+def _cmd(name: str) -> str:
+    p = BIN / name
+    return str(p) if p.exists() else name
+
+
+def formation_doc(scenario: str, n: int | None) -> dict:
+    from autopilot.control.geometry import Geometry, VesselState, slot_position
+    from sitl_plant.scenario import build, load_document
+
+    doc = load_document(scenario)
+    presets = doc.pop("presets", {})
+    if "practical" in presets:  # the plant serves autopilots that fly the practical preset
+        def merge(a, b):
+            for k, v in b.items():
+                if isinstance(v, dict) and isinstance(a.get(k), dict):
+                    merge(a[k], v)
+                else:
+                    a[k] = v
+        merge(doc, presets["practical"])
+    base = build(copy.deepcopy(doc))
+    if n is None or n == len(base.followers):
+        return doc
+    if n < 1:
+        raise ValueError("-n must be >= 1")
+    lead = VesselState(*base.leader_path.state(0.0))
+    template = doc["followers"][0]
+    fl = []
+    for i in range(n):
+        k, side = i // 2 + 1, (1 if i % 2 == 0 else -1)
+        geom = Geometry(6.0 * k, side * math.radians(135.0))
+        sx, sy = slot_position(lead, geom)
+        fl.append(dict(template, id=base.leader_id + 1 + i, x_m=sx - 3.0 * math.cos(lead.psi_rad),
+                       y_m=sy - 3.0 * math.sin(lead.psi_rad), psi_rad=lead.psi_rad, u_ms=0.0, v_ms=0.0, r_rads=0.0,
+                       dist_m=geom.dist_m, angle_rad=geom.angle_rad))
+    doc["followers"] = fl
+    return doc
+
+
+def vessel_toml(sysid: int, role: str, endpoints: list[str], zenoh_port: int, pacing: str, log_dir: Path,
+                origin: tuple[float, float], params: dict) -> str:
+    eps = ", ".join(json.dumps(e) for e in endpoints)
+    prm = "\n".join(f"{k} = {v!r}" for k, v in params.items())
+    return (f"# written by usv-swarm\n[vehicle]\nsysid = {sysid}\nrole = \"{role}\"\narm_on_start = true\n"
+            f"[mavlink]\nendpoints = [{eps}]\n[zenoh]\nendpoint = \"tcp/127.0.0.1:{zenoh_port}\"\n"
+            f"[loop]\nrate_hz = 50.0\npacing = \"{pacing}\"\n[paths]\nlog_dir = \"{log_dir}\"\n"
+            f"param_file = \"{log_dir}/params-{sysid}.json\"\n[geodesy]\norigin_lat_deg = {origin[0]!r}\n"
+            f"origin_lon_deg = {origin[1]!r}\n[params]\n{prm}\n")
+
+
+class Swarm:
+    def __init__(self, args) -> None:
+        self.args = args
+        self.procs: list[tuple[str, subprocess.Popen, Path]] = []
+        self.stopping = False
+
+    def start(self, name: str, argv: list[str], log: Path) -> subprocess.Popen:
+        f = open(log, "w")
+        p = subprocess.Popen(argv, stdout=f, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+        self.procs.append((name, p, log))
+        return p
+
+    def wait_ready(self, name: str, p: subprocess.Popen, log: Path, timeout_s: float = 60.0) -> None:
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            if "ready" in log.read_text(errors="replace").split():
+                return
+            if p.poll() is not None:
+                raise RuntimeError(f"{name} exited with {p.returncode} while starting")
+            time.sleep(0.05)
+        raise RuntimeError(f"{name} not ready after {timeout_s:.0f} s")
+
+    def dead(self) -> list[tuple[str, int, Path]]:
+        return [(n, p.returncode, lg) for n, p, lg in self.procs if p.poll() is not None and p.returncode != 0]
+
+    def stop_all(self) -> None:
+        # autopilots first (they close their logs), the plant last; by PID, SIGINT then SIGKILL
+        order = [x for x in self.procs if x[0] != "plant"] + [x for x in self.procs if x[0] == "plant"]
+        for name, p, _ in order:
+            if p.poll() is None:
+                os.kill(p.pid, signal.SIGINT)
+        for name, p, _ in order:
+            try:
+                p.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                print(f"usv-swarm: {name} (pid {p.pid}) did not stop in 15 s: killed", file=sys.stderr)
+                p.kill()
+                p.wait()
+
+
+def tail(path: Path, n: int = 15) -> str:
+    lines = path.read_text(errors="replace").splitlines()
+    return "\n".join("    " + line for line in lines[-n:])
+
+
+def summary_table(log_dir: Path, scenario: str) -> tuple[str, dict, bool]:
+    from gcs_tools.logs import metrics_from_logs
+
+    m, _, _ = metrics_from_logs(log_dir, scenario)
+    (log_dir / "metrics.json").write_text(json.dumps(m, indent=2) + "\n")
+    rows = ["sysid  final |l-l_d| m  final |phi-phi_d| rad  RMS dist m  RMS angle rad  peak u m/s  settle s  overruns  lateness p99 ms  converged"]
+    ok_all = True
+    from gcs_tools.logs import follower_logs
+
+    finals = {lg.sysid: lg for lg in follower_logs(log_dir) if lg.role == "follower"}
+    for vid, v in sorted(m["vessels"].items(), key=lambda kv: int(kv[0])):
+        lg = finals[int(vid)]
+        g = lg.geometry
+        ok = np.isfinite(lg.dist_m)
+        fd = abs(lg.dist_m[ok][-1] - g.dist_m)
+        fa = abs(math.remainder(lg.angle_rad[ok][-1] - g.angle_rad, 2 * math.pi))
+        loop = m["loop"][vid]
+        conv = v["settle_distance_s"] is not None and v["rms_distance_m"] is not None and v["rms_distance_m"] < 0.5
+        ok_all &= conv
+        rows.append(f"{vid:>5}  {fd:15.3f}  {fa:19.4f}  {v['rms_distance_m']:10.3f}  {v['rms_angle_rad']:13.4f}  "
+                    f"{v['peak_u']:10.2f}  {v['settle_distance_s'] if v['settle_distance_s'] is not None else float('nan'):8.1f}  "
+                    f"{loop['overruns']:8d}  {loop['lateness_p99_ms']:15.2f}  {'yes' if conv else 'NO'}")
+    return "\n".join(rows), m, ok_all
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="usv-swarm", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--scenario", default="paper-line")
+    ap.add_argument("-n", "--followers", type=int, default=None, help="number of followers (default: the scenario's)")
+    ap.add_argument("--lockstep", action="store_true", help="deterministic, faster than real time")
+    ap.add_argument("--speedup", type=float, default=1.0, help="real time: sim seconds per wall second")
+    ap.add_argument("--duration", type=float, default=None, help="sim seconds (default: until Ctrl-C)")
+    ap.add_argument("--log-dir", default=None, help="default logs/<timestamp>/")
+    ap.add_argument("--gcs-port", type=int, default=14550)
+    ap.add_argument("--zenoh-port", type=int, default=7447)
+    ap.add_argument("--peer-base-port", type=int, default=14600, help="follower i listens for the leader on base + sysid")
+    a = ap.parse_args(argv)
+    from sitl_plant.scenario import ScenarioError, build, dump_toml
+
+    log_dir = Path(a.log_dir or Path("logs") / datetime.now().strftime("%Y%m%d-%H%M%S")).resolve()
+    log_dir.mkdir(parents=True, exist_ok=True)
+    try:
+        doc = formation_doc(a.scenario, a.followers)
+        scn = build(copy.deepcopy(doc))
+    except (ScenarioError, ValueError) as exc:
+        print(f"usv-swarm: error: {exc}", file=sys.stderr)
+        return 2
+    (log_dir / "scenario.toml").write_text(dump_toml(doc))
+    pacing = "lockstep" if a.lockstep else "realtime"
+    origin = (scn.plant["origin_lat_deg"], scn.plant["origin_lon_deg"])
+    ids = [f.vessel_id for f in scn.followers]
+    peer = {vid: a.peer_base_port + vid for vid in ids}
+    gcs = f"udpout:127.0.0.1:{a.gcs_port}"
+    (log_dir / f"vessel-{scn.leader_id}.toml").write_text(vessel_toml(
+        scn.leader_id, "virtual-leader", [gcs] + [f"udpout:127.0.0.1:{peer[v]}" for v in ids], a.zenoh_port, pacing,
+        log_dir, origin, {}))
+    for f in scn.followers:
+        (log_dir / f"vessel-{f.vessel_id}.toml").write_text(vessel_toml(
+            f.vessel_id, "follower", [gcs, f"udpin:127.0.0.1:{peer[f.vessel_id]}"], a.zenoh_port, pacing, log_dir,
+            origin, {"FOLL_SYSID": scn.leader_id, "FORM_DIST_M": f.geometry.dist_m,
+                     "FORM_ANG_DEG": math.degrees(f.geometry.angle_rad)}))
+
+    sw = Swarm(a)
+    stop_flag = {"sig": None}
+
+    def on_signal(signum, frame):
+        stop_flag["sig"] = signum
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    plant_argv = [_cmd("usv-plant"), "--scenario", str(log_dir / "scenario.toml"), "--zenoh",
+                  f"tcp/127.0.0.1:{a.zenoh_port}", "--pacing", pacing, "--speedup", str(a.speedup), "--mcap",
+                  str(log_dir / "plant.mcap"), "--wait-autopilots", str(len(ids)), "--wait-timeout", "60"]
+    if a.duration:
+        plant_argv += ["--duration", str(a.duration)]
+    rc = 0
+    try:
+        plant = sw.start("plant", plant_argv, log_dir / "plant.log")
+        for vid in [scn.leader_id] + ids:
+            name = f"autopilot {vid}"
+            p = sw.start(name, [_cmd("usv-autopilot"), "--config", str(log_dir / f"vessel-{vid}.toml")],
+                         log_dir / f"autopilot-{vid}.log")
+            sw.wait_ready(name, p, log_dir / f"autopilot-{vid}.log")
+        sw.wait_ready("plant", plant, log_dir / "plant.log")
+        print(f"ready: {len(ids)} followers + leader {scn.leader_id} ({pacing}), logs in {log_dir}")
+        print(f"  ground station: QGroundControl on UDP {a.gcs_port}, or "
+              f"mavproxy.py --master=udpin:127.0.0.1:{a.gcs_port}, or usv-gcs status --port {a.gcs_port}", flush=True)
+        while stop_flag["sig"] is None:
+            dead = sw.dead()
+            if dead:
+                for name, code, lg in dead:
+                    print(f"usv-swarm: {name} died (exit {code}); last output:\n{tail(lg)}", file=sys.stderr)
+                rc = 1
+                break
+            if plant.poll() == 0:  # --duration reached
+                break
+            time.sleep(0.1)
+    except RuntimeError as exc:
+        print(f"usv-swarm: {exc}", file=sys.stderr)
+        for name, p, lg in sw.procs:
+            if p.poll() is not None:
+                print(f"  {name} output:\n{tail(lg)}", file=sys.stderr)
+        rc = 1
+    finally:
+        sw.stop_all()
+    bad = [(n, p.returncode) for n, p, _ in sw.procs if p.returncode not in (0, None)]
+    if bad and rc == 0:
+        print(f"usv-swarm: unclean exits: {bad}", file=sys.stderr)
+        rc = 1
+    try:
+        table, _, ok = summary_table(log_dir, scn.name)
+        print(f"\nsummary ({scn.name}, {len(ids)} followers, {pacing}); metrics in {log_dir}/metrics.json")
+        print(table)
+    except (FileNotFoundError, KeyError, IndexError, ValueError) as exc:
+        print(f"usv-swarm: no summary: {exc}", file=sys.stderr)
+        rc = rc or 1
+    return rc
+
+
+if __name__ == "__main__":
+    sys.exit(main())
