@@ -264,7 +264,15 @@ class AutopilotProcess:
             leader = self.tracker.estimate(now)
             leader_age = self.tracker.age_s(now)
         state_age = (time.monotonic() - own_rx) if self.cfg.pacing is Pacing.REALTIME else 0.0
-        if self.cfg.role is Role.VIRTUAL_LEADER:
+        if self.cfg.role is Role.VIRTUAL_LEADER:  # relay: record what was relayed, with the loop timing
+            stamp = own_msg.stamp_ns if own_msg is not None else 0
+            self._next_seq()
+            status = self._status(stamp, tick, None, 0.0, 0.0, deadline_ns, lateness_ns, time.monotonic_ns() - t0,
+                                  leader_age, state_age)
+            wall = time.time_ns()
+            self.rec.write(f"usv/{self.cfg.sysid}/status", status, stamp, wall)
+            if own_msg is not None:
+                self.rec.write(f"usv/{self.cfg.sysid}/state_in", own_msg, stamp, wall)
             self.vehicle.tick(now, self._telemetry(own_msg))
             return
         stale_own = own_msg is None or state_age > self.store.get("FS_STATE_TMO_S")

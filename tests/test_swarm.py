@@ -1,0 +1,125 @@
+"""The one-command swarm and the ground-station tools, against real processes."""
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, cli
+from gcs_tools.logs import follower_logs
+from plantproc import free_port
+
+
+def _swarm(tmp_path, *args, timeout=240):
+    log = tmp_path / "run"
+    argv = [str(ROOT / "deploy" / "sitl" / "swarm.sh"), "--log-dir", str(log), "--gcs-port", str(free_port()),
+            "--zenoh-port", str(free_port()), "--peer-base-port", str(20000 + (os.getpid() % 500) * 40), *args]
+    return subprocess.run(argv, capture_output=True, text=True, timeout=timeout), log
+
+
+@pytest.mark.parametrize("n", [2, 6])
+def test_swarm_lockstep_summary_and_logs(tmp_path, n):
+    p, log = _swarm(tmp_path, "--lockstep", "--duration", "40", "-n", str(n))
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-3000:]
+    assert "ready:" in p.stdout
+    lines = [l for l in p.stdout.splitlines() if l.strip() and l.split()[0].isdigit()]
+    assert len(lines) == n and all(l.rstrip().endswith("yes") for l in lines), p.stdout
+    mcaps = sorted(x.name for x in log.glob("*.mcap"))
+    assert mcaps == sorted(["plant.mcap"] + [f"autopilot-{i}.mcap" for i in range(1, n + 2)]), "one MCAP per process"
+    from mcap.reader import make_reader
+
+    for f in log.glob("*.mcap"):
+        with open(f, "rb") as fh:
+            s = make_reader(fh).get_summary()
+            assert s is not None and s.statistics.message_count > 100, f  # closed with an index
+    m = json.loads((log / "metrics.json").read_text())
+    assert len(m["vessels"]) == n and all(v["rms_distance_m"] < 0.5 for v in m["vessels"].values())
+    r = subprocess.run([cli("usv-gcs"), "report", str(log), "--out", str(tmp_path / "rep")], capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    rep = json.loads((tmp_path / "rep" / "metrics.json").read_text())
+    assert rep["vessels"].keys() == m["vessels"].keys()
+    assert (tmp_path / "rep" / "trajectories.png").stat().st_size > 10_000
+
+
+def test_process_death_is_reported_and_exit_nonzero(tmp_path):
+    p, log = _swarm(tmp_path, "--lockstep", "--duration", "5", "--scenario", str(tmp_path / "missing.toml"))
+    assert p.returncode == 2 and "scenario file not found" in p.stderr
+
+
+def test_gcs_against_a_running_swarm_formation_change_is_smooth(tmp_path):
+    gport = free_port()
+    log = tmp_path / "run"
+    sw = subprocess.Popen([str(ROOT / "deploy" / "sitl" / "swarm.sh"), "--log-dir", str(log), "--gcs-port", str(gport),
+                           "--zenoh-port", str(free_port()), "--peer-base-port", str(21000 + (os.getpid() % 500) * 40),
+                           "--speedup", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                          start_new_session=True)
+    try:
+        end = time.monotonic() + 90
+        while time.monotonic() < end:
+            line = sw.stdout.readline()
+            if line.startswith("ready"):
+                break
+            assert sw.poll() is None, sw.stderr.read()
+        gcs = [cli("usv-gcs"), "--port", str(gport)]
+        st = subprocess.run(gcs + ["status", "--once"], capture_output=True, text=True, timeout=30)
+        assert st.returncode == 0, st.stderr
+        ids = {int(l.split()[0]) for l in st.stdout.splitlines()[1:]}
+        assert ids == {1, 2, 3}, st.stdout
+        time.sleep(8.0)  # settle in the first slot (16 s of sim time)
+        t_change = time.monotonic()
+        fm = subprocess.run(gcs + ["formation", "--sysid", "2", "--distance", "9", "--angle", "120"],
+                            capture_output=True, text=True, timeout=30)
+        assert fm.returncode == 0, fm.stderr
+        bad = subprocess.run(gcs + ["param", "set", "FORM_DIST_M", "-1", "--sysid", "3"], capture_output=True,
+                             text=True, timeout=30)
+        assert bad.returncode == 1 and "refused" in bad.stderr
+        time.sleep(12.0)
+    finally:
+        os.killpg(sw.pid, signal.SIGINT)
+        out, err = sw.communicate(timeout=60)
+    assert sw.returncode == 0, err[-2000:]
+    lg = {x.sysid: x for x in follower_logs(log)}[2]
+    assert float(lg.params["FORM_DIST_M"]) == 9.0, "the change was persisted"
+    assert json.loads((log / "params-2.json").read_text())["FORM_DIST_M"] == 9.0
+    ok = np.isfinite(lg.dist_m)
+    t, d, u = lg.t_s[ok], lg.dist_m[ok], lg.state[ok, 3]
+    # the slot moved from (5 m, 90 deg) to (9 m, 120 deg): the follower reaches it ...
+    assert abs(d[-1] - 9.0) < 0.5
+    # ... without a surge-speed jump: after the change the speed stays near the leader's 2 m/s
+    after = t > t[-1] - 20.0
+    assert np.max(u[after]) < 4.0, np.max(u[after])
+    print(f"peak surge speed after the formation change: {np.max(u[after]):.2f} m/s")
+
+
+def test_mavproxy_sees_every_vessel_of_the_swarm(tmp_path):
+    import shutil
+
+    mavproxy = shutil.which("mavproxy.py", path=str(Path(sys.executable).parent))
+    gport = free_port()
+    log = tmp_path / "run"
+    sw = subprocess.Popen([str(ROOT / "deploy" / "sitl" / "swarm.sh"), "--log-dir", str(log), "--gcs-port", str(gport),
+                           "--zenoh-port", str(free_port()), "--peer-base-port", str(22000 + (os.getpid() % 500) * 40)],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        end = time.monotonic() + 90
+        while time.monotonic() < end and not sw.stdout.readline().startswith("ready"):
+            assert sw.poll() is None
+        mp = subprocess.Popen([sys.executable, mavproxy, f"--master=udpin:127.0.0.1:{gport}", "--non-interactive",
+                               "--cmd=set heartbeat 0;"], cwd=tmp_path, stdout=subprocess.PIPE,
+                              stderr=subprocess.STDOUT, text=True)
+        time.sleep(6.0)
+        mp.terminate()
+        text, _ = mp.communicate(timeout=20)
+    finally:
+        os.killpg(sw.pid, signal.SIGINT)
+        sw.communicate(timeout=60)
+    for sid in (1, 2, 3):
+        assert f"Detected vehicle {sid}:1" in text, text[-2000:]
