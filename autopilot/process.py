@@ -21,7 +21,6 @@ import os
 
 os.environ.setdefault("MAVLINK20", "1")  # pymavlink picks the wire protocol from this at import: MAVLink 2
 
-import json
 import logging
 import math
 import threading
@@ -72,7 +71,7 @@ def load_signing_key(path) -> bytes:
 
 class AutopilotProcess:
     def __init__(self, cfg: AutopilotConfig) -> None:
-        import zenoh
+        from autopilot.zenoh_link import open_session
 
         self.cfg = cfg
         self.stop = threading.Event()
@@ -98,12 +97,7 @@ class AutopilotProcess:
             log.info("MAVLink 2 signing on (key from %s)", cfg.signing_key_file)
         self.vehicle = MavlinkVehicle(cfg.sysid, self.store, self._send_all, armed=cfg.arm_on_start,
                                       mode=Mode.FOLLOW, on_param_change=self._on_param_change)
-        c = zenoh.Config()
-        c.insert_json5("mode", '"peer"')
-        c.insert_json5("scouting/multicast/enabled", "false")
-        c.insert_json5("listen/endpoints", json.dumps(["tcp/127.0.0.1:0"]))
-        c.insert_json5("connect/endpoints", json.dumps([cfg.zenoh_endpoint]))
-        self.session = zenoh.open(c)
+        self.session = open_session(["tcp/127.0.0.1:0"], [cfg.zenoh_endpoint])
         self.state_sub = self.session.declare_subscriber(f"usv/{cfg.sysid}/state", self._on_state)
         self.cmd_pub = self.session.declare_publisher(f"usv/{cfg.sysid}/cmd")
         self.status_pub = self.session.declare_publisher(f"usv/{cfg.sysid}/status")

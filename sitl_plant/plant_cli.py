@@ -24,7 +24,6 @@ Exit codes: 0 clean stop, 2 bad arguments or scenario.
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import signal
 import sys
@@ -42,18 +41,6 @@ DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 log = logging.getLogger("usv-plant")
 
 
-def zenoh_config(listen: list[str], connect: list[str]):
-    import zenoh
-
-    c = zenoh.Config()
-    c.insert_json5("mode", '"peer"')
-    c.insert_json5("scouting/multicast/enabled", "false")
-    c.insert_json5("listen/endpoints", json.dumps(listen))
-    if connect:
-        c.insert_json5("connect/endpoints", json.dumps(connect))
-    return c
-
-
 def _vessel_id_of(key: str) -> int | None:
     parts = key.split("/")
     try:
@@ -64,7 +51,7 @@ def _vessel_id_of(key: str) -> int | None:
 
 class PlantProcess:
     def __init__(self, args, scn) -> None:
-        import zenoh
+        from autopilot.zenoh_link import open_session
 
         self.args = args
         self.core = PlantCore(scn, PlantSettings.from_scenario(scn))
@@ -74,7 +61,7 @@ class PlantProcess:
         self.wake = threading.Event()
         self.alive: set[int] = set()
         self.alive_lock = threading.Lock()
-        self.session = zenoh.open(zenoh_config([args.zenoh], args.connect))
+        self.session = open_session([args.zenoh], args.connect)
         self.tokens = [self.session.liveliness().declare_token(f"usv/{vid}/alive/plant")
                        for vid in self.core.kinematic_ids + self.core.ids]
         self.state_pubs = {vid: self.session.declare_publisher(f"usv/{vid}/state")

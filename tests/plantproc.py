@@ -72,13 +72,6 @@ def read_mcap(path) -> tuple[list, object]:
 
 
 def zenoh_session(port: int):
-    import json
+    from autopilot.zenoh_link import open_session
 
-    import zenoh
-
-    c = zenoh.Config()
-    c.insert_json5("mode", '"peer"')
-    c.insert_json5("scouting/multicast/enabled", "false")
-    c.insert_json5("listen/endpoints", json.dumps(["tcp/127.0.0.1:0"]))
-    c.insert_json5("connect/endpoints", json.dumps([f"tcp/127.0.0.1:{port}"]))
-    return zenoh.open(c)
+    return open_session(["tcp/127.0.0.1:0"], [f"tcp/127.0.0.1:{port}"])

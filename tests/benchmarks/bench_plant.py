@@ -52,21 +52,10 @@ def bench_step(n: int) -> float:
 
 
 def bench_publish(n: int, port: int, seconds: float = 2.0) -> tuple[float, float]:
-    import json
+    from autopilot.zenoh_link import open_session
 
-    import zenoh
-
-    def cfg(listen, connect=None):
-        c = zenoh.Config()
-        c.insert_json5("mode", '"peer"')
-        c.insert_json5("scouting/multicast/enabled", "false")
-        c.insert_json5("listen/endpoints", json.dumps(listen))
-        if connect:
-            c.insert_json5("connect/endpoints", json.dumps(connect))
-        return c
-
-    a = zenoh.open(cfg([f"tcp/127.0.0.1:{port}"]))
-    b = zenoh.open(cfg(["tcp/127.0.0.1:0"], [f"tcp/127.0.0.1:{port}"]))
+    a = open_session([f"tcp/127.0.0.1:{port}"])
+    b = open_session(["tcp/127.0.0.1:0"], [f"tcp/127.0.0.1:{port}"])
     got = [0]
     sub = b.declare_subscriber("usv/*/state", lambda s: got.__setitem__(0, got[0] + 1))
     core = make_core(n)

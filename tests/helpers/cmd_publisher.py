@@ -8,15 +8,13 @@ otherwise at --rate-hz. Prints "ready" once declared. Stops on SIGINT/SIGTERM.
 """
 
 import argparse
-import json
 import signal
 import sys
 import threading
 import time
 
-import zenoh
-
 from autopilot.msgs import SCHEMA_VERSION, ActuatorCommand, CommandMode, VesselState
+from autopilot.zenoh_link import open_session
 
 
 def main() -> int:
@@ -28,12 +26,7 @@ def main() -> int:
     ap.add_argument("--lockstep", action="store_true")
     ap.add_argument("--rate-hz", type=float, default=50.0)
     a = ap.parse_args()
-    c = zenoh.Config()
-    c.insert_json5("mode", '"peer"')
-    c.insert_json5("scouting/multicast/enabled", "false")
-    c.insert_json5("listen/endpoints", json.dumps(["tcp/127.0.0.1:0"]))
-    c.insert_json5("connect/endpoints", json.dumps([a.connect]))
-    s = zenoh.open(c)
+    s = open_session(["tcp/127.0.0.1:0"], [a.connect])
     stop = threading.Event()
     signal.signal(signal.SIGINT, lambda *_: stop.set())
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
