@@ -96,6 +96,7 @@ class Swarm:
         f = open(log, "w")
         p = subprocess.Popen(argv, stdout=f, stderr=subprocess.STDOUT, text=True, start_new_session=True)
         self.procs.append((name, p, log))
+        (log.parent / "pids.json").write_text(json.dumps({n: q.pid for n, q, _ in self.procs}, indent=1) + "\n")
         return p
 
     def wait_ready(self, name: str, p: subprocess.Popen, log: Path, timeout_s: float = 60.0) -> None:

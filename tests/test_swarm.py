@@ -86,6 +86,11 @@ def test_gcs_against_a_running_swarm_formation_change_is_smooth(tmp_path):
         os.killpg(sw.pid, signal.SIGINT)
         out, err = sw.communicate(timeout=60)
     assert sw.returncode == 0, err[-2000:]
+    pids = json.loads((log / "pids.json").read_text())
+    assert len(pids) == 4
+    for name, pid in pids.items():
+        assert not Path(f"/proc/{pid}").exists() or "zombie" in Path(f"/proc/{pid}/status").read_text().lower(), \
+            f"{name} (pid {pid}) left behind after Ctrl-C"
     lg = {x.sysid: x for x in follower_logs(log)}[2]
     assert float(lg.params["FORM_DIST_M"]) == 9.0, "the change was persisted"
     assert json.loads((log / "params-2.json").read_text())["FORM_DIST_M"] == 9.0
