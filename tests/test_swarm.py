@@ -81,7 +81,14 @@ def test_gcs_against_a_running_swarm_formation_change_is_smooth(tmp_path):
         bad = subprocess.run(gcs + ["param", "set", "FORM_DIST_M", "-1", "--sysid", "3"], capture_output=True,
                              text=True, timeout=30)
         assert bad.returncode == 1 and "refused" in bad.stderr
-        time.sleep(12.0)
+        # wait (bounded) until the follower reports it is in the new slot, then a little longer
+        end = time.monotonic() + 90
+        while time.monotonic() < end:
+            st = subprocess.run(gcs + ["status", "--once", "--listen", "1"], capture_output=True, text=True, timeout=30)
+            row = [l.split() for l in st.stdout.splitlines()[1:] if l.split() and l.split()[0] == "2"]
+            if row and row[0][7] != "nan" and abs(float(row[0][7])) < 0.2:
+                break
+        time.sleep(5.0)
     finally:
         os.killpg(sw.pid, signal.SIGINT)
         out, err = sw.communicate(timeout=60)
@@ -98,10 +105,14 @@ def test_gcs_against_a_running_swarm_formation_change_is_smooth(tmp_path):
     t, d, u = lg.t_s[ok], lg.dist_m[ok], lg.state[ok, 3]
     # the slot moved from (5 m, 90 deg) to (9 m, 120 deg): the follower reaches it ...
     assert abs(d[-1] - 9.0) < 0.5
-    # ... without a surge-speed jump: after the change the speed stays near the leader's 2 m/s
-    after = t > t[-1] - 20.0
-    assert np.max(u[after]) < 4.0, np.max(u[after])
-    print(f"peak surge speed after the formation change: {np.max(u[after]):.2f} m/s")
+    # ... without a surge-speed jump: from the moment it leaves the old slot, the speed stays
+    # within 2 m/s of the leader's 2 m/s (the backstepping law would ask for k1 * 4 m more)
+    settled_old = (t > 10.0) & (np.abs(d - 5.0) < 0.3)
+    assert settled_old.any(), "was in the first slot before the change"
+    start = np.nonzero((t > t[settled_old][0]) & (np.abs(d - 5.0) > 0.3))[0][0]
+    peak = float(np.max(u[start:]))
+    assert peak < 4.0, peak
+    print(f"peak surge speed after the formation change: {peak:.2f} m/s (leader 2.00 m/s)")
 
 
 def test_mavproxy_sees_every_vessel_of_the_swarm(tmp_path):
