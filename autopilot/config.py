@@ -3,7 +3,7 @@
     [vehicle]   sysid, role (follower | virtual-leader), arm_on_start, initial mode
     [mavlink]   endpoints (pymavlink strings, several), signing_key_file
     [zenoh]     endpoint the process connects to (the plant or the boat's drivers)
-    [loop]      rate_hz, pacing (realtime | lockstep)
+    [loop]      rate_hz, pacing (realtime | lockstep), time_scale (SITL speed-up; 1 on a boat)
     [paths]     log_dir (MCAP), param_file (persistent parameters)
     [geodesy]   origin_lat_deg, origin_lon_deg (must match the plant's / the boat's local frame)
     [params]    initial parameter values by name (FORM_DIST_M = 5.0 ...); the param file wins
@@ -54,6 +54,7 @@ class AutopilotConfig:
     origin_lat_deg: float
     origin_lon_deg: float
     arm_on_start: bool = True
+    time_scale: float = 1.0
     signing_key_file: Path | None = None
     params: dict[str, Any] = field(default_factory=dict)
     waypoints: list[tuple[float, float]] = field(default_factory=list)
@@ -64,7 +65,7 @@ _KNOWN = {
     "vehicle": {"sysid", "role", "arm_on_start"},
     "mavlink": {"endpoints", "signing_key_file"},
     "zenoh": {"endpoint"},
-    "loop": {"rate_hz", "pacing"},
+    "loop": {"rate_hz", "pacing", "time_scale"},
     "paths": {"log_dir", "param_file"},
     "geodesy": {"origin_lat_deg", "origin_lon_deg"},
     "params": None,  # any parameter name, checked against the table
@@ -135,6 +136,9 @@ def validate(doc: dict, source: str = "", base: Path = Path(".")) -> AutopilotCo
     rate = get("loop", "rate_hz", "num", 50.0)
     if rate is not None and not 1.0 <= rate <= 1000.0:
         problems.append(f"loop.rate_hz: {rate} outside [1, 1000] Hz")
+    scale = get("loop", "time_scale", "num", 1.0, required=False)
+    if scale is not None and not 0.01 <= scale <= 100.0:
+        problems.append(f"loop.time_scale: {scale} outside [0.01, 100]")
     pacing_s = get("loop", "pacing", "str", "realtime")
     try:
         pacing = Pacing(pacing_s)
@@ -173,7 +177,7 @@ def validate(doc: dict, source: str = "", base: Path = Path(".")) -> AutopilotCo
     return AutopilotConfig(
         sysid=sysid, role=role, endpoints=list(endpoints), zenoh_endpoint=zen, rate_hz=float(rate), pacing=pacing,
         log_dir=path_of(log_dir), param_file=path_of(param_file), origin_lat_deg=float(lat),
-        origin_lon_deg=float(lon), arm_on_start=arm, signing_key_file=path_of(key_file),
+        origin_lon_deg=float(lon), arm_on_start=arm, time_scale=float(scale), signing_key_file=path_of(key_file),
         params={k.upper(): v for k, v in params.items()}, waypoints=[(float(a), float(b)) for a, b in wps],
         source=source,
     )

@@ -10,7 +10,9 @@ Writes:
   MAVLink HEARTBEAT, SYS_STATUS, GLOBAL_POSITION_INT, ATTITUDE, HOME_POSITION, NAMED_VALUE_FLOAT
   MCAP   <log_dir>/autopilot-<sysid>.mcap: one message per loop per channel
 
-Clocks: realtime pacing uses time.monotonic() for "now" and receive times; lockstep uses the sim
+Clocks: realtime pacing uses time.monotonic() x loop.time_scale (1 on a boat; the plant's
+speed-up in a sped-up SITL run, so rates, ages and extrapolation are in sim seconds) for "now"
+and receive times; lockstep uses the sim
 time of the own state that triggered the tick, and the leader's GLOBAL_POSITION_INT.time_boot_ms
 (which a virtual leader fills with sim time) as the fix time.
 """
@@ -114,17 +116,22 @@ class AutopilotProcess:
         self.last_leader: VesselState | None = None
         self.readers = [threading.Thread(target=self._reader, args=(c,), daemon=True) for c in self.conns]
         self.t_start = time.monotonic()
-        self.loop_timer = FixedRateLoop(cfg.rate_hz, time.monotonic, self.stop.wait)
+        # rate_hz is in sim time: with a sped-up plant the loop ticks time_scale times faster in wall time
+        self.loop_timer = FixedRateLoop(cfg.rate_hz * cfg.time_scale, time.monotonic, self.stop.wait)
         self.compute_ns_max = 0
 
     # --- inputs --------------------------------------------------------------------------
     def _new_tracker(self) -> LeaderTracker:
         return LeaderTracker(self.origin, timeout_s=self.store.get("FS_LEAD_TMO_S"), max_extrapolation_s=0.5)
 
+    def _clock(self) -> float:
+        """Realtime "now" in sim seconds: the wall clock scaled by the plant's speed-up."""
+        return time.monotonic() * self.cfg.time_scale
+
     def _now(self) -> float:
         if self.cfg.pacing is Pacing.LOCKSTEP and self.own is not None:
             return self.own.stamp_ns * 1e-9
-        return time.monotonic()
+        return self._clock()
 
     def _on_state(self, sample) -> None:
         try:
@@ -139,7 +146,7 @@ class AutopilotProcess:
             return
         with self.lock:
             self.own = m
-            self.own_rx_s = time.monotonic()
+            self.own_rx_s = self._clock()
         self.state_event.set()
 
     def _reader(self, conn) -> None:
@@ -160,7 +167,7 @@ class AutopilotProcess:
             t = msg.get_type()
             if src == self.store.get("FOLL_SYSID") and t in ("GLOBAL_POSITION_INT", "ATTITUDE"):
                 with self.lock:
-                    rx = msg.time_boot_ms * 1e-3 if self.cfg.pacing is Pacing.LOCKSTEP else time.monotonic()
+                    rx = msg.time_boot_ms * 1e-3 if self.cfg.pacing is Pacing.LOCKSTEP else self._clock()
                     if t == "GLOBAL_POSITION_INT":
                         ok = self.tracker.on_global_position_int(rx, msg.lat, msg.lon, msg.vx, msg.vy, msg.hdg)
                     else:
@@ -257,7 +264,7 @@ class AutopilotProcess:
             own_msg, own_rx = self.own, self.own_rx_s
             leader = self.tracker.estimate(now)
             leader_age = self.tracker.age_s(now)
-        state_age = (time.monotonic() - own_rx) if self.cfg.pacing is Pacing.REALTIME else 0.0
+        state_age = (self._clock() - own_rx) if self.cfg.pacing is Pacing.REALTIME else 0.0
         if self.cfg.role is Role.VIRTUAL_LEADER:  # relay: record what was relayed, with the loop timing
             stamp = own_msg.stamp_ns if own_msg is not None else 0
             self._next_seq()

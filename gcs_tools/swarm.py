@@ -76,12 +76,12 @@ def formation_doc(scenario: str, n: int | None) -> dict:
 
 
 def vessel_toml(sysid: int, role: str, endpoints: list[str], zenoh_port: int, pacing: str, log_dir: Path,
-                origin: tuple[float, float], params: dict) -> str:
+                origin: tuple[float, float], params: dict, time_scale: float = 1.0) -> str:
     eps = ", ".join(json.dumps(e) for e in endpoints)
     prm = "\n".join(f"{k} = {v!r}" for k, v in params.items())
     return (f"# written by usv-swarm\n[vehicle]\nsysid = {sysid}\nrole = \"{role}\"\narm_on_start = true\n"
             f"[mavlink]\nendpoints = [{eps}]\n[zenoh]\nendpoint = \"tcp/127.0.0.1:{zenoh_port}\"\n"
-            f"[loop]\nrate_hz = 50.0\npacing = \"{pacing}\"\n[paths]\nlog_dir = \"{log_dir}\"\n"
+            f"[loop]\nrate_hz = 50.0\npacing = \"{pacing}\"\ntime_scale = {time_scale!r}\n[paths]\nlog_dir = \"{log_dir}\"\n"
             f"param_file = \"{log_dir}/params-{sysid}.json\"\n[geodesy]\norigin_lat_deg = {origin[0]!r}\n"
             f"origin_lon_deg = {origin[1]!r}\n[params]\n{prm}\n")
 
@@ -181,18 +181,19 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     (log_dir / "scenario.toml").write_text(dump_toml(doc))
     pacing = "lockstep" if a.lockstep else "realtime"
+    scale = 1.0 if a.lockstep else float(a.speedup)  # the autopilots keep sim-time rates and ages
     origin = (scn.plant["origin_lat_deg"], scn.plant["origin_lon_deg"])
     ids = [f.vessel_id for f in scn.followers]
     peer = {vid: a.peer_base_port + vid for vid in ids}
     gcs = f"udpout:127.0.0.1:{a.gcs_port}"
     (log_dir / f"vessel-{scn.leader_id}.toml").write_text(vessel_toml(
         scn.leader_id, "virtual-leader", [gcs] + [f"udpout:127.0.0.1:{peer[v]}" for v in ids], a.zenoh_port, pacing,
-        log_dir, origin, {}))
+        log_dir, origin, {}, scale))
     for f in scn.followers:
         (log_dir / f"vessel-{f.vessel_id}.toml").write_text(vessel_toml(
             f.vessel_id, "follower", [gcs, f"udpin:127.0.0.1:{peer[f.vessel_id]}"], a.zenoh_port, pacing, log_dir,
             origin, {"FOLL_SYSID": scn.leader_id, "FORM_DIST_M": f.geometry.dist_m,
-                     "FORM_ANG_DEG": math.degrees(f.geometry.angle_rad)}))
+                     "FORM_ANG_DEG": math.degrees(f.geometry.angle_rad)}, scale))
 
     sw = Swarm(a)
     stop_flag = {"sig": None}
