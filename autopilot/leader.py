@@ -101,13 +101,18 @@ class LeaderTracker:
     def age_s(self, now_s: float) -> float:
         return math.inf if self.fix is None else now_s - self.fix.rx_time_s
 
-    def estimate(self, now_s: float) -> VesselState | None:
-        """Leader state at now_s, or None when the last message is older than timeout_s."""
+    def estimate(self, now_s: float, timeout_s: float | None = None, max_extrapolation_s: float | None = None,
+                 r_rads: float | None = None) -> VesselState | None:
+        """Leader state at now_s, or None when the last message is older than timeout_s.
+
+        The overrides serve the failsafe "continue on last leader motion": an unbounded
+        extrapolation of the last fix with the turn rate it had then."""
         f = self.fix
-        if f is None or now_s - f.rx_time_s > self.timeout_s:
+        if f is None or now_s - f.rx_time_s > (self.timeout_s if timeout_s is None else timeout_s):
             return None
-        r = self.yaw_rate(now_s)
-        dt = min(max(now_s - f.rx_time_s, 0.0), self.max_extrapolation_s)
+        r = self.yaw_rate(now_s) if r_rads is None else r_rads
+        horizon = self.max_extrapolation_s if max_extrapolation_s is None else max_extrapolation_s
+        dt = min(max(now_s - f.rx_time_s, 0.0), horizon)
         # exact integration of constant body velocity (u, v) and turn rate r over dt
         dpsi = r * dt
         if abs(dpsi) < 1e-9:

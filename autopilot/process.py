@@ -200,11 +200,10 @@ class AutopilotProcess:
         with self.lock:
             if name in PARAMS_BY_NAME:
                 self.ctrl = self.ctrl.with_params(self.store.controller_params())
-            if name == "FS_LEAD_TMO_S" or name == "FOLL_SYSID":
-                old = self.tracker
+            if name == "FS_LEAD_TMO_S":
+                self.tracker.timeout_s = self.store.get("FS_LEAD_TMO_S")
+            elif name == "FOLL_SYSID":  # a different vessel: forget the old one's fixes
                 self.tracker = self._new_tracker()
-                if name == "FS_LEAD_TMO_S":
-                    self.tracker.fix, self.tracker._r_est = old.fix, old._r_est
         log.info("parameter %s = %r", name, self.store.get(name))
 
     # --- the loop ------------------------------------------------------------------------
@@ -340,11 +339,9 @@ class AutopilotProcess:
             return None, geom, CommandMode.COMMAND_MODE_STOP
         if act is LeaderLostAction.CONTINUE and self.last_leader is not None \
                 and now - self.failsafe_since_s <= self.store.get("FS_GRACE_S"):
-            f = self.tracker.fix
-            dt = now - f.rx_time_s
-            grace = LeaderTracker(self.origin, timeout_s=math.inf, max_extrapolation_s=dt)
-            grace.fix, grace._r_est, grace._yawspeed = f, self.tracker.yaw_rate(f.rx_time_s), None
-            return grace.estimate(now), geom, CommandMode.COMMAND_MODE_FORMATION
+            r_then = self.tracker.yaw_rate(self.tracker.fix.rx_time_s)
+            target = self.tracker.estimate(now, timeout_s=math.inf, max_extrapolation_s=math.inf, r_rads=r_then)
+            return target, geom, CommandMode.COMMAND_MODE_FORMATION
         return self._hold(own), Geometry(0.0, 0.0), CommandMode.COMMAND_MODE_HOLD
 
     def _path_target(self, now, own):

@@ -30,7 +30,6 @@ import sys
 import threading
 import time
 from collections import deque
-from pathlib import Path
 
 from autopilot.msgs import SCHEMA_VERSION, Pacing, PlantTick, SimClock
 

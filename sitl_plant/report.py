@@ -83,7 +83,7 @@ def _sets(m: dict) -> str:
 
 
 def write_report(out: Path, results: list[dict], quick: bool, elapsed_s: float, workers: int) -> Path:
-    from .reproduce import CONTROLLERS, RATES_HZ, SCENARIOS
+    from .reproduce import CONTROLLERS, SCENARIOS
 
     L: list[str] = []
     w = L.append

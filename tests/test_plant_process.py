@@ -4,7 +4,6 @@ processes, MCAP read back."""
 import math
 import os
 import signal
-import struct
 import time
 
 import numpy as np
@@ -120,7 +119,6 @@ def test_kill9_publisher_zeroes_command_plant_unaffected_then_sigint_closes_mcap
     time.sleep(1.5)
     os.kill(pub.pid, signal.SIGKILL)
     pub.wait(10)
-    t_kill = time.monotonic()
     time.sleep(1.5)
     assert plant.poll() is None, "plant survived the publisher's death"
     rc, err = stop(plant, signal.SIGINT)

@@ -1,7 +1,6 @@
 """The one-command swarm and the ground-station tools, against real processes."""
 
 import json
-import math
 import os
 import signal
 import subprocess
@@ -74,7 +73,6 @@ def test_gcs_against_a_running_swarm_formation_change_is_smooth(tmp_path):
         ids = {int(l.split()[0]) for l in st.stdout.splitlines()[1:]}
         assert ids == {1, 2, 3}, st.stdout
         time.sleep(8.0)  # settle in the first slot (16 s of sim time)
-        t_change = time.monotonic()
         fm = subprocess.run(gcs + ["formation", "--sysid", "2", "--distance", "9", "--angle", "120"],
                             capture_output=True, text=True, timeout=30)
         assert fm.returncode == 0, fm.stderr

@@ -11,7 +11,6 @@ import argparse
 import signal
 import sys
 import threading
-import time
 
 from autopilot.msgs import SCHEMA_VERSION, ActuatorCommand, CommandMode, VesselState
 from autopilot.zenoh_link import open_session
