@@ -57,6 +57,11 @@ DEFAULT_INTERVALS_S = {
 }
 
 
+# A stream is due when its interval has passed, to within this (the loop's times are sums of floats:
+# without it a 0.1 s stream on a 50 Hz loop slips to every 0.12 s now and then).
+STREAM_SLACK_S = 1e-6
+
+
 class MavlinkVehicle:
     def __init__(self, sysid: int, store: ParamStore, send: Callable[[object], None],
                  encoding: ParamEncoding = ParamEncoding.C_CAST, armed: bool = True, mode: Mode = Mode.FOLLOW,
@@ -73,6 +78,7 @@ class MavlinkVehicle:
         self.intervals_s = dict(DEFAULT_INTERVALS_S)
         self._last_sent: dict[int, float] = {}
         self._last_heartbeat = -math.inf
+        self._last_keepalive = -math.inf  # wall clock of the last idle heartbeat
         self.home: tuple[float, float] | None = None
         self.counters: Counter = Counter()
         self.on_param_change = on_param_change
@@ -91,6 +97,20 @@ class MavlinkVehicle:
         self.send(self.enc.heartbeat_encode(mav.MAV_TYPE_SURFACE_BOAT, mav.MAV_AUTOPILOT_GENERIC, base, int(self.mode),
                                             state))
 
+    def keepalive(self, wall_s: float, failsafe: bool) -> None:
+        """No loop tick for a while (lockstep, plant paused): HEARTBEAT at 1 Hz of wall time, and
+        nothing else: the streams' schedule (in loop time) is left alone."""
+        with self.lock:
+            if wall_s - self._last_keepalive >= 1.0:
+                self._last_keepalive = wall_s
+                self.heartbeat(failsafe)
+
+    def system_time(self, time_boot_ms: int) -> None:
+        """SYSTEM_TIME: in lockstep, sent after each tick's telemetry (the followers' watermark)."""
+        import time
+
+        self.send(self.enc.system_time_encode(int(time.time() * 1e6), time_boot_ms & 0xFFFFFFFF))
+
     def tick(self, now_s: float, t: Telemetry) -> None:
         """Emit HEARTBEAT at 1 Hz and every stream that is due."""
         with self.lock:
@@ -104,7 +124,7 @@ class MavlinkVehicle:
                 if interval is None or interval <= 0:
                     continue
                 last = self._last_sent.get(msg_id, -math.inf)
-                if now_s - last >= interval or now_s < last:
+                if now_s - last >= interval - STREAM_SLACK_S or now_s < last:
                     self._last_sent[msg_id] = now_s
                     self._emit(msg_id, t)
 
@@ -124,6 +144,8 @@ class MavlinkVehicle:
                                                    int(round(t.lon_deg * 1e7)), 0, 0, _i16(vn * 100), _i16(ve * 100),
                                                    0, hdg))
         elif msg_id == mav.MAVLINK_MSG_ID_ATTITUDE:
+            if t.lat_deg is None:  # no own state yet: no attitude to report
+                return False
             self.send(e.attitude_encode(t.time_boot_ms & 0xFFFFFFFF, 0.0, 0.0, t.psi_rad, 0.0, 0.0, t.r_rads))
         elif msg_id == mav.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT:
             if math.isfinite(t.dist_err_m):

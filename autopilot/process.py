@@ -15,6 +15,13 @@ speed-up in a sped-up SITL run, so rates, ages and extrapolation are in sim seco
 and receive times; lockstep uses the sim
 time of the own state that triggered the tick, and the leader's GLOBAL_POSITION_INT.time_boot_ms
 (which a virtual leader fills with sim time) as the fix time.
+
+Lockstep is deterministic: every autopilot sends SYSTEM_TIME (time_boot_ms = the tick's sim time)
+after its telemetry of each tick, a watermark that says "everything I stamped up to here is
+sent". A follower's tick at sim time t first waits (bounded) until the leader's watermark has
+reached the previous tick, then uses exactly the leader messages stamped before t, in order.
+The relay acknowledges each tick to the plant (an ActuatorCommand with no thrust), so it never
+skips one.
 """
 
 from __future__ import annotations
@@ -45,6 +52,8 @@ from autopilot.param_store import LeaderLostAction, ParamStore
 from autopilot.recorder import McapRecorder
 
 log = logging.getLogger("usv-autopilot")
+LEADER_TYPES = ("GLOBAL_POSITION_INT", "ATTITUDE", "SYSTEM_TIME")  # SYSTEM_TIME: the lockstep watermark
+LOCKSTEP_LEADER_WAIT_S = 2.0  # wall: longest wait for the leader's watermark of the previous tick
 
 # ControllerStatus fields copied from the controller's status record (NaN when it did not run)
 STATUS_COPY = ("e_x_m", "e_y_m", "e_psi_rad", "dist_m", "angle_rad", "v_x", "v_y", "v_psi", "gamma_u_ms",
@@ -114,6 +123,13 @@ class AutopilotProcess:
         self.failsafe_since_s = None
         self.hold_point: VesselState | None = None
         self.last_leader: VesselState | None = None
+        self.leader_cv = threading.Condition(self.lock)
+        self.pending_leader: list = []  # lockstep: leader messages not yet due (stamped at or after the loop's time)
+        self.leader_watermark_ns = -1  # lockstep: the leader's latest SYSTEM_TIME (or any message) stamp
+        self.leader_keeping_pace = True  # lockstep: wait for the watermark (False after a timeout, until it catches up)
+        self.prev_stamp_ns: int | None = None
+        self.waiting_for_leader = True  # no leader estimate yet since start: zero command, no failsafe
+        self.announced_waiting = False
         self.readers = [threading.Thread(target=self._reader, args=(c,), daemon=True) for c in self.conns]
         self.t_start = time.monotonic()
         # rate_hz is in sim time: with a sped-up plant the loop ticks time_scale times faster in wall time
@@ -165,17 +181,46 @@ class AutopilotProcess:
             if src == self.cfg.sysid:
                 continue
             t = msg.get_type()
-            if src == self.store.get("FOLL_SYSID") and t in ("GLOBAL_POSITION_INT", "ATTITUDE"):
+            if src == self.store.get("FOLL_SYSID") and t in LEADER_TYPES:
                 with self.lock:
-                    rx = msg.time_boot_ms * 1e-3 if self.cfg.pacing is Pacing.LOCKSTEP else self._clock()
-                    if t == "GLOBAL_POSITION_INT":
-                        ok = self.tracker.on_global_position_int(rx, msg.lat, msg.lon, msg.vx, msg.vy, msg.hdg)
-                    else:
-                        ok = self.tracker.on_attitude(rx, msg.yawspeed)
-                if not ok:
-                    self.vehicle.counters["rejected_input"] += 1
+                    if self.cfg.pacing is Pacing.LOCKSTEP:
+                        if t != "SYSTEM_TIME":
+                            self.pending_leader.append(msg)
+                        self.leader_watermark_ns = max(self.leader_watermark_ns, msg.time_boot_ms * 1_000_000)
+                        self.leader_cv.notify_all()
+                    elif t != "SYSTEM_TIME":
+                        self._feed_leader(msg, self._clock())
                 continue
             self.vehicle.handle(msg, self._now())
+
+    def _feed_leader(self, msg, rx_s: float) -> None:
+        if msg.get_type() == "GLOBAL_POSITION_INT":
+            ok = self.tracker.on_global_position_int(rx_s, msg.lat, msg.lon, msg.vx, msg.vy, msg.hdg)
+        else:
+            ok = self.tracker.on_attitude(rx_s, msg.yawspeed)
+        if not ok:
+            self.vehicle.counters["rejected_input"] += 1
+
+    def _feed_due_leader(self, now_ns: int) -> None:
+        """Lockstep (under self.lock): wait until the leader's watermark reaches the previous tick,
+        then feed the tracker, in arrival order, the leader messages stamped before now."""
+        if self.prev_stamp_ns is not None and self.leader_keeping_pace:
+            end = time.monotonic() + LOCKSTEP_LEADER_WAIT_S
+            while self.leader_watermark_ns < self.prev_stamp_ns and not self.stop.is_set():
+                left = end - time.monotonic()
+                if left <= 0:
+                    self.leader_keeping_pace = False
+                    log.info("lockstep: leader %d is not keeping pace; not waiting for it", self.store.get("FOLL_SYSID"))
+                    break
+                self.leader_cv.wait(left)
+        elif self.prev_stamp_ns is not None and self.leader_watermark_ns >= self.prev_stamp_ns:
+            self.leader_keeping_pace = True
+        self.prev_stamp_ns = now_ns
+        due = [m for m in self.pending_leader if m.time_boot_ms * 1_000_000 < now_ns]
+        if due:
+            self.pending_leader = [m for m in self.pending_leader if m.time_boot_ms * 1_000_000 >= now_ns]
+            for m in due:
+                self._feed_leader(m, m.time_boot_ms * 1e-3)
 
     def _allow_unsigned(self, mav_obj, msg_id: int) -> bool:
         """With signing on, unsigned telemetry passes; unsigned PARAM_SET, COMMAND_* and
@@ -204,6 +249,7 @@ class AutopilotProcess:
                 self.tracker.timeout_s = self.store.get("FS_LEAD_TMO_S")
             elif name == "FOLL_SYSID":  # a different vessel: forget the old one's fixes
                 self.tracker = self._new_tracker()
+                self.pending_leader, self.leader_watermark_ns, self.leader_keeping_pace = [], -1, True
         log.info("parameter %s = %r", name, self.store.get(name))
 
     # --- the loop ------------------------------------------------------------------------
@@ -217,19 +263,13 @@ class AutopilotProcess:
         while not self.stop.is_set():
             if self.cfg.pacing is Pacing.LOCKSTEP:
                 if not self.state_event.wait(0.2):
-                    self.vehicle.tick(time.monotonic() - self.t_start + 1e6, self._telemetry(None))  # keep the GCS fed
+                    self.vehicle.keepalive(time.monotonic(), self.failsafe)  # no plant tick: heartbeats go on
                     continue
                 self.state_event.clear()
                 with self.lock:
                     own = self.own
                 if own is None or own.tick == last_tick:
                     continue
-                if self.tracker.fix is None and self.cfg.role is Role.FOLLOWER:
-                    # the first tick waits (up to 2 s of wall time) for the leader's first fix, so a
-                    # lockstep run does not start in failsafe because the relay is a message behind
-                    end = time.monotonic() + 2.0
-                    while self.tracker.fix is None and time.monotonic() < end and not self.stop.is_set():
-                        time.sleep(0.002)
                 last_tick = own.tick
                 timing = (own.tick, own.stamp_ns, 0)
             else:
@@ -261,6 +301,8 @@ class AutopilotProcess:
         now = self._now()
         with self.lock:
             own_msg, own_rx = self.own, self.own_rx_s
+            if self.cfg.pacing is Pacing.LOCKSTEP and own_msg is not None and self.cfg.role is Role.FOLLOWER:
+                self._feed_due_leader(own_msg.stamp_ns)
             leader = self.tracker.estimate(now)
             leader_age = self.tracker.age_s(now)
         state_age = (self._clock() - own_rx) if self.cfg.pacing is Pacing.REALTIME else 0.0
@@ -274,6 +316,12 @@ class AutopilotProcess:
             if own_msg is not None:
                 self.rec.write(f"usv/{self.cfg.sysid}/state_in", own_msg, stamp, wall)
             self.vehicle.tick(now, self._telemetry(own_msg))
+            if self.cfg.pacing is Pacing.LOCKSTEP and own_msg is not None:
+                self.vehicle.system_time(own_msg.stamp_ns // 1_000_000)  # watermark for the followers
+                # acknowledge the tick once its telemetry is out: the plant waits for this
+                self.cmd_pub.put(ActuatorCommand(schema_version=SCHEMA_VERSION, vessel_id=self.cfg.sysid,
+                                                 stamp_ns=stamp, seq=self.seq, state_tick=own_msg.tick,
+                                                 mode=CommandMode.COMMAND_MODE_MANUAL).SerializeToString())
             return
         stale_own = own_msg is None or state_age > self.store.get("FS_STATE_TMO_S")
         own = None if own_msg is None else VesselState(own_msg.x_n_m, own_msg.y_e_m, own_msg.psi_rad, own_msg.u_ms,
@@ -311,6 +359,8 @@ class AutopilotProcess:
             telem.dist_err_m = st.dist_m - geom.dist_m
             telem.angle_err_rad = math.remainder(st.angle_rad - geom.angle_rad, 2 * math.pi)
         self.vehicle.tick(now, telem)
+        if self.cfg.pacing is Pacing.LOCKSTEP and own_msg is not None:
+            self.vehicle.system_time(own_msg.stamp_ns // 1_000_000)  # watermark for vessels following this one
 
     def _target(self, now, own, leader):
         """(leader state to track, geometry, command mode) after mode and failsafe logic."""
@@ -320,7 +370,17 @@ class AutopilotProcess:
             return None, geom, CommandMode.COMMAND_MODE_MANUAL
         if mode is Mode.HOLD or own is None:
             return self._hold(own), Geometry(0.0, 0.0), CommandMode.COMMAND_MODE_HOLD
+        if leader is None and self.waiting_for_leader:
+            # never heard the leader since start: not a failsafe (nothing was lost), no motion
+            if not self.announced_waiting:
+                self.announced_waiting = True
+                self.vehicle.statustext(f"waiting for leader (sysid {self.store.get('FOLL_SYSID')})")
+            return None, geom, CommandMode.COMMAND_MODE_STOP
         if leader is not None:
+            if self.waiting_for_leader:
+                self.waiting_for_leader = False
+                self.vehicle.statustext("leader heard: formation started")
+                log.info("leader heard")
             if self.failsafe:
                 self.failsafe = False
                 self.hold_point = None

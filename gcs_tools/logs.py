@@ -122,3 +122,39 @@ def metrics_from_logs(log_dir: str | Path, scenario: str = "sitl") -> tuple[dict
     scn = SimpleNamespace(name=scenario, leader_id=int(float(logs[0].params.get("FOLL_SYSID", 1))),
                           followers=[SimpleNamespace(vessel_id=lg.sysid, geometry=lg.geometry) for lg in logs])
     return out, res, scn
+
+
+# Fields that depend on the wall clock or on the machine's speed, not on the simulation.
+WALL_CLOCK_FIELDS = ("compute_ns", "wall_ns", "lateness_ns", "waited_ns")
+
+
+def content_digest(log_dir: str | Path) -> dict[tuple[str, str], tuple[str, int]]:
+    """(file, topic) -> (sha256 of every message's data and publish_time, message count), with the
+    wall-clock fields of ControllerStatus and PlantTick zeroed. Two lockstep runs of one scenario
+    give the same digest; so does a change that must not alter behaviour."""
+    import hashlib
+
+    from mcap.reader import make_reader
+
+    from autopilot.msgs import ControllerStatus, PlantTick
+
+    typed = {"usv.v1.ControllerStatus": ControllerStatus, "usv.v1.PlantTick": PlantTick}
+    out = {}
+    for p in sorted(Path(log_dir).glob("*.mcap")):
+        acc: dict[str, list] = {}
+        with open(p, "rb") as f:
+            for sch, ch, m in make_reader(f).iter_messages(log_time_order=False):
+                data = m.data
+                cls = typed.get(sch.name)
+                if cls is not None:
+                    msg = cls.FromString(data)
+                    for name in WALL_CLOCK_FIELDS:
+                        if name in cls.DESCRIPTOR.fields_by_name:
+                            setattr(msg, name, 0)
+                    data = msg.SerializeToString()
+                h = acc.setdefault(ch.topic, [hashlib.sha256(), 0])
+                h[0].update(data)
+                h[0].update(m.publish_time.to_bytes(8, "little", signed=True))
+                h[1] += 1
+        out.update({(p.name, t): (h.hexdigest(), n) for t, (h, n) in acc.items()})
+    return out

@@ -61,6 +61,8 @@ class PlantCore:
         self.ids = [f.vessel_id for f in scn.followers]
         self.index = {vid: i for i, vid in enumerate(self.ids)}
         self.kinematic_ids = [scn.leader_id]
+        # lockstep acknowledgements of the relays of kinematic vessels (no thrust): id -> state tick
+        self.ack: dict[int, int] = {vid: -1 for vid in self.kinematic_ids}
         n = len(self.ids)
         self.x = np.array([f.initial.as_tuple() for f in scn.followers], dtype=float)
         self.tau = np.zeros((n, 2))  # applied (held) command
@@ -100,6 +102,11 @@ class PlantCore:
             return "schema_version"
         if key_id is None or cmd.vessel_id != key_id:
             return "wrong_id"
+        if cmd.vessel_id in self.ack:
+            # a relay acknowledging a state tick (lockstep); it moves nothing, so no order is
+            # enforced: a restarted relay is answered at once
+            self.ack[cmd.vessel_id] = cmd.state_tick
+            return None
         i = self.index.get(cmd.vessel_id)
         if i is None:
             return "unknown_vessel"
@@ -119,6 +126,9 @@ class PlantCore:
         return None
 
     def answered(self, vessel_id: int, tick: int) -> bool:
+        """Has this vessel's autopilot (or a kinematic vessel's relay) answered state tick ``tick``?"""
+        if vessel_id in self.ack:
+            return self.ack[vessel_id] == tick
         i = self.index.get(vessel_id)
         return i is not None and self.cmd_state_tick[i] == tick
 

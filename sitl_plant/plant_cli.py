@@ -7,6 +7,7 @@
 Reads (zenoh):
   usv/<id>/cmd                 ActuatorCommand, per dynamic vessel (validated, held, timed out)
   usv/*/alive/autopilot        liveliness of the autopilots (lockstep waits for these)
+  usv/*/alive/virtual-leader   liveliness of the relays of kinematic vessels (lockstep waits for them too)
 Writes (zenoh):
   usv/<id>/state               VesselState at plant.state_rate_hz (leader: kinematic)
   sim/clock                    SimClock every physics tick
@@ -15,8 +16,10 @@ Records (MCAP, every physics tick):
   usv/<id>/state, usv/<id>/cmd_applied, usv/<id>/loads, plant/tick
 
 Pacing: realtime (deadline t0 + k h / speedup, overruns counted, no catch-up burst) or lockstep
-(after each state publication, wait until every live autopilot has answered that state's tick,
-or lockstep_timeout; then the tick proceeds with the held commands: never a deadlock).
+(after each state publication, wait until every live autopilot and every live relay of a kinematic
+vessel has answered that state's tick, or lockstep_timeout; then the tick proceeds with the held
+commands: never a deadlock). Waiting for the relays too makes a lockstep swarm deterministic: the
+leader telemetry a relay sends for tick k has left before any follower sees tick k + 1.
 SIGINT/SIGTERM: the MCAP is closed with its index, zenoh closed, exit 0.
 Exit codes: 0 clean stop, 2 bad arguments or scenario.
 """
@@ -69,6 +72,9 @@ class PlantProcess:
         self.cmd_sub = self.session.declare_subscriber("usv/*/cmd", self._on_cmd)
         self.alive_sub = self.session.liveliness().declare_subscriber("usv/*/alive/autopilot", self._on_alive,
                                                                       history=True)
+        self.relays_alive: set[int] = set()
+        self.relay_sub = self.session.liveliness().declare_subscriber("usv/*/alive/virtual-leader", self._on_relay,
+                                                                      history=True)
         from autopilot.recorder import McapRecorder
 
         self.rec = McapRecorder(args.mcap) if args.mcap else None
@@ -95,6 +101,20 @@ class PlantProcess:
             else:
                 self.alive.discard(vid)
         log.info("autopilot %s %s", vid, "alive" if sample.kind == zenoh.SampleKind.PUT else "gone")
+        self.wake.set()
+
+    def _on_relay(self, sample) -> None:
+        import zenoh
+
+        vid = _vessel_id_of(str(sample.key_expr))
+        if vid is None or vid not in self.core.kinematic_ids:
+            return
+        with self.alive_lock:
+            if sample.kind == zenoh.SampleKind.PUT:
+                self.relays_alive.add(vid)
+            else:
+                self.relays_alive.discard(vid)
+        log.info("relay %s %s", vid, "alive" if sample.kind == zenoh.SampleKind.PUT else "gone")
         self.wake.set()
 
     def _drain(self) -> None:
@@ -124,7 +144,9 @@ class PlantProcess:
         end = time.monotonic() + self.core.settings.lockstep_timeout_s
         while not self.stop.is_set():
             self._drain()
-            pending = [vid for vid in self._live_followers() if not self.core.answered(vid, tick)]
+            with self.alive_lock:
+                relays = [vid for vid in self.core.kinematic_ids if vid in self.relays_alive]
+            pending = [vid for vid in self._live_followers() + relays if not self.core.answered(vid, tick)]
             if not pending:
                 break
             if time.monotonic() > end:
@@ -206,7 +228,7 @@ class PlantProcess:
                 "ticks": core.tick, "stale_events": core.stale_events, "lockstep_timeouts": self.lockstep_timeouts,
                 "overruns": self.overruns, **{f"rejected_{k}": v for k, v in core.rejected.items()}})
             self.rec.close()
-        for obj in [self.cmd_sub, self.alive_sub, *self.tokens]:
+        for obj in [self.cmd_sub, self.alive_sub, self.relay_sub, *self.tokens]:
             try:
                 obj.undeclare()
             except Exception:  # noqa: BLE001 - shutting down anyway

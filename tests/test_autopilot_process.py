@@ -72,6 +72,49 @@ def test_leader_lost_failsafe_then_resume(tmp_path):
         assert abs(s["dist"][-1] - 5.0) < 0.5, "back in its slot"
 
 
+def test_follower_waits_for_its_leader_without_a_failsafe_alarm(tmp_path):
+    """A follower that has never heard its leader is waiting, not in failsafe: an INFO
+    "waiting for leader", no CRITICAL "leader lost", HEARTBEAT not CRITICAL, zero command."""
+    zport, gcs_port = free_port(), free_port()
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    cfg = write_vessel_config(tmp_path / "v2.toml", 2, "follower", [f"udpout:127.0.0.1:{gcs_port}"], zport,
+                              "realtime", logs, {"FORM_DIST_M": 5.0})
+    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255, source_component=190,
+                                     dialect="common")
+    plant = start_plant(zport, "--scenario", "paper-line", "--mcap", str(logs / "plant.mcap"))
+    ap = start_autopilot(cfg)
+    texts, states = [], []
+    try:
+        end = time.monotonic() + 4.0
+        while time.monotonic() < end:
+            m = gcs.recv_match(type=["STATUSTEXT", "HEARTBEAT"], blocking=True, timeout=0.2)
+            if m is None or m.get_srcSystem() != 2:
+                continue
+            if m.get_type() == "STATUSTEXT":
+                texts.append((m.severity, m.text))
+            else:
+                states.append(m.system_status)
+    finally:
+        rc, err = stop(ap, signal.SIGTERM)
+        stop(plant, signal.SIGTERM)
+    assert rc == 0, err[-2000:]
+    assert any("waiting for leader" in t and sev == mav.MAV_SEVERITY_INFO for sev, t in texts), texts
+    assert not any("leader lost" in t for _, t in texts), texts
+    assert len(states) >= 3 and mav.MAV_STATE_CRITICAL not in states, states
+    from mcap.reader import make_reader
+
+    from autopilot.msgs import ActuatorCommand, CommandMode
+
+    with open(logs / "autopilot-2.mcap", "rb") as f:
+        cmds = [ActuatorCommand.FromString(m.data) for _, _, m in make_reader(f).iter_messages(topics=["usv/2/cmd"])]
+    assert len(cmds) > 100, "the loop ran"
+    modes = {c.mode for c in cmds}  # HOLD only before the first own state (nothing to hold yet)
+    assert CommandMode.COMMAND_MODE_STOP in modes and modes <= {CommandMode.COMMAND_MODE_STOP,
+                                                                CommandMode.COMMAND_MODE_HOLD}, modes
+    assert all(c.tau_u_n == 0.0 and c.tau_r_nm == 0.0 for c in cmds)
+
+
 # --- MAVLink client ---------------------------------------------------------------------
 def _gcs(port):
     c = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255, source_component=190, dialect="common")

@@ -137,3 +137,21 @@ def test_mavproxy_sees_every_vessel_of_the_swarm(tmp_path):
         sw.communicate(timeout=60)
     for sid in (1, 2, 3):
         assert f"Detected vehicle {sid}:1" in text, text[-2000:]
+
+
+def test_lockstep_swarm_is_deterministic(tmp_path):
+    """Two lockstep runs of the paper line give the same logs, message for message, apart from
+    the wall-clock fields (DESIGN.md: lockstep makes runs deterministic)."""
+    from gcs_tools.logs import content_digest
+
+    digests = []
+    for i in (1, 2):
+        p, log = _swarm(tmp_path / str(i), "--lockstep", "--duration", "20")
+        assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-3000:]
+        digests.append(content_digest(log))
+    a, b = digests
+    assert a.keys() == b.keys() and len(a) >= 18, sorted(a)
+    differ = [k for k in a if a[k] != b[k]]
+    assert not differ, f"channels that differ between two identical lockstep runs: {differ}"
+    assert a[("plant.mcap", "usv/2/state")][1] == 2001, "every physics tick recorded"
+    assert a[("autopilot-1.mcap", "usv/1/status")][1] == 1001, "the relay served every state tick"
