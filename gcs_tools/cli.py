@@ -219,7 +219,7 @@ def cmd_formation(g: Gcs, a) -> int:
 
 def cmd_report(a) -> int:
     from gcs_tools.logs import metrics_from_logs
-    from sitl_plant.figures import write_figures
+    from sitl_plant.study.figures import write_figures
 
     log_dir = Path(a.logdir)
     out = Path(a.out) if a.out else log_dir / "report"

@@ -24,11 +24,11 @@ from typing import Any
 from autopilot.control.geometry import Geometry, VesselState
 from autopilot.control.params import PARAM_TABLE, ControllerParams, ParamError
 
-from .environment import SCHEMA as ENV_SCHEMA
-from .environment import VesselGeometry, build_loads
-from .environment import validate as validate_environment
-from .hull import HULL_PRESETS, HullParams
-from .paths import Circle, StraightLine, Waypoints
+from sitl_plant.physics.environment import SCHEMA as ENV_SCHEMA
+from sitl_plant.physics.environment import VesselGeometry, build_loads
+from sitl_plant.physics.environment import validate as validate_environment
+from sitl_plant.physics.hull import HULL_PRESETS, HullParams
+from autopilot.paths import Circle, StraightLine, Waypoints
 
 
 class ScenarioError(ValueError):
@@ -202,23 +202,46 @@ def build(doc: dict) -> Scenario:
             raise ScenarioError(f"scenario: missing section [{section}]")
     for section in ("vessel", "physics", "control", "disturbance", "plant"):
         _check(doc[section], _SCHEMA[section], section)
-    pl = doc["plant"]
-    for k in ("state_rate_hz", "cmd_timeout_s", "lockstep_timeout_s"):
-        if pl[k] <= 0:
-            raise ScenarioError(f"plant.{k}: must be > 0")
-    if not (-89 <= pl["origin_lat_deg"] <= 89) or not (-180 <= pl["origin_lon_deg"] <= 180):
-        raise ScenarioError("plant.origin_lat_deg/origin_lon_deg: out of range")
+    _check_plant(doc["plant"])
     lead = doc["leader"]
     path_kind = lead.get("path")
     if path_kind not in _LEADER_PATH_KEYS:
         raise ScenarioError(f"leader.path: {path_kind!r} is not one of {', '.join(_LEADER_PATH_KEYS)}")
     _check(lead, _SCHEMA["leader"] | {k: "any" for k in _LEADER_PATH_KEYS[path_kind]}, "leader")
-
     if doc["duration_s"] <= 0:
         raise ScenarioError("duration_s: must be > 0")
     hp = doc["vessel"]["preset"]
     if hp not in HULL_PRESETS:
         raise ScenarioError(f"vessel.preset: {hp!r} is not one of {', '.join(HULL_PRESETS)}")
+    step, rate = _timing(doc)
+    model = doc["disturbance"]["model"]
+    if model not in ("paper", "none"):
+        raise ScenarioError(f"disturbance.model: {model!r} is not one of paper, none")
+    geometry = _vessel_geometry(doc["vessel"])
+    env = _environment(doc)
+    path = _leader_path(lead, path_kind)
+    followers = _followers(doc.get("followers"), int(lead["id"]))
+    params = _controller(doc.get("controller"))
+    return Scenario(
+        name=str(doc["name"]), description=str(doc["description"]), duration_s=float(doc["duration_s"]),
+        hull_preset=hp, hull=HULL_PRESETS[hp], physics_step_s=step, control_rate_hz=rate,
+        disturbance_model=model, disturbance_amplitude_n=float(doc["disturbance"]["amplitude_n"]),
+        geometry=geometry, environment={k: dict(v) for k, v in env.items()},
+        leader_id=int(lead["id"]), leader_path=path, followers=followers, controller=params,
+        plant={k: float(v) for k, v in doc["plant"].items()}, raw=raw,
+    )
+
+
+def _check_plant(pl: dict) -> None:
+    for k in ("state_rate_hz", "cmd_timeout_s", "lockstep_timeout_s"):
+        if pl[k] <= 0:
+            raise ScenarioError(f"plant.{k}: must be > 0")
+    if not (-89 <= pl["origin_lat_deg"] <= 89) or not (-180 <= pl["origin_lon_deg"] <= 180):
+        raise ScenarioError("plant.origin_lat_deg/origin_lon_deg: out of range")
+
+
+def _timing(doc: dict) -> tuple[float, float]:
+    """(physics step, control rate); the control period must be a whole number of physics steps."""
     step = float(doc["physics"]["step_s"])
     rate = float(doc["control"]["rate_hz"])
     if not (0 < step <= 0.1):
@@ -230,15 +253,18 @@ def build(doc: dict) -> Scenario:
         raise ScenarioError(
             f"control.rate_hz: the control period 1/{rate:g} s must be a whole multiple of physics.step_s = {step:g} s"
         )
-    model = doc["disturbance"]["model"]
-    if model not in ("paper", "none"):
-        raise ScenarioError(f"disturbance.model: {model!r} is not one of paper, none")
-    v = doc["vessel"]
+    return step, rate
+
+
+def _vessel_geometry(v: dict) -> VesselGeometry:
     for k in ("length_m", "beam_m", "draft_m", "frontal_area_m2", "lateral_area_m2"):
         if not v[k] > 0:
             raise ScenarioError(f"vessel.{k}: must be > 0")
-    geometry = VesselGeometry(float(v["length_m"]), float(v["beam_m"]), float(v["frontal_area_m2"]),
-                              float(v["lateral_area_m2"]), float(v["draft_m"]))
+    return VesselGeometry(float(v["length_m"]), float(v["beam_m"]), float(v["frontal_area_m2"]),
+                          float(v["lateral_area_m2"]), float(v["draft_m"]))
+
+
+def _environment(doc: dict) -> dict:
     env = doc.get("environment")
     if not isinstance(env, dict):
         raise ScenarioError("scenario: missing section [environment] (tables waves, wind, current)")
@@ -256,32 +282,36 @@ def build(doc: dict) -> Scenario:
         validate_environment({"paper": {"amplitude_n": float(doc["disturbance"]["amplitude_n"])}, **env})
     except ValueError as exc:
         raise ScenarioError(f"environment.{exc}") from None
+    return env
 
+
+def _leader_path(lead: dict, path_kind: str):
     speed = float(lead["speed_ms"])
     if speed < 0:
         raise ScenarioError("leader.speed_ms: must be >= 0")
     if path_kind == "line":
-        path = StraightLine(float(lead["x_m"]), float(lead["y_m"]), float(lead["psi_rad"]), speed)
-    elif path_kind == "circle":
+        return StraightLine(float(lead["x_m"]), float(lead["y_m"]), float(lead["psi_rad"]), speed)
+    if path_kind == "circle":
         if not (isinstance(lead["radius_m"], (int, float)) and lead["radius_m"] > 0):
             raise ScenarioError("leader.radius_m: must be > 0")
         if lead["turn"] not in (1, -1):
             raise ScenarioError("leader.turn: must be +1 (starboard) or -1 (port)")
-        path = Circle(float(lead["x_m"]), float(lead["y_m"]), float(lead["psi_rad"]), speed,
+        return Circle(float(lead["x_m"]), float(lead["y_m"]), float(lead["psi_rad"]), speed,
                       float(lead["radius_m"]), int(lead["turn"]))
-    else:
-        try:
-            path = Waypoints(tuple(tuple(p) for p in lead["points"]), speed, float(lead["turn_radius_m"]))
-        except (TypeError, ValueError) as exc:
-            raise ScenarioError(f"leader.points: {exc}") from None
-        if speed <= 0:
-            raise ScenarioError("leader.speed_ms: must be > 0 for waypoints")
+    try:
+        path = Waypoints(tuple(tuple(p) for p in lead["points"]), speed, float(lead["turn_radius_m"]))
+    except (TypeError, ValueError) as exc:
+        raise ScenarioError(f"leader.points: {exc}") from None
+    if speed <= 0:
+        raise ScenarioError("leader.speed_ms: must be > 0 for waypoints")
+    return path
 
-    fl = doc.get("followers")
+
+def _followers(fl, leader_id: int) -> tuple[FollowerSpec, ...]:
     if not isinstance(fl, list) or not fl:
         raise ScenarioError("scenario: needs at least one [[followers]] entry")
     followers = []
-    ids = {int(lead["id"])}
+    ids = {leader_id}
     for i, f in enumerate(fl):
         _check(f, _FOLLOWER_KEYS, f"followers[{i}]")
         fid = int(f["id"])
@@ -296,26 +326,19 @@ def build(doc: dict) -> Scenario:
                         float(f["u_ms"]), float(f["v_ms"]), float(f["r_rads"])),
             Geometry(float(f["dist_m"]), float(f["angle_rad"])),
         ))
+    return tuple(followers)
 
-    ctrl = doc.get("controller")
+
+def _controller(ctrl) -> ControllerParams:
     if not isinstance(ctrl, dict):
         raise ScenarioError("scenario: missing section [controller]")
     missing = [p.key for p in PARAM_TABLE if p.key not in ctrl]
     if missing:
         raise ScenarioError(f"controller: every parameter must be explicit; missing {', '.join(missing)}")
     try:
-        params = ControllerParams.from_mapping(ctrl)
+        return ControllerParams.from_mapping(ctrl)
     except ParamError as exc:
         raise ScenarioError(f"controller: {exc}") from None
-
-    return Scenario(
-        name=str(doc["name"]), description=str(doc["description"]), duration_s=float(doc["duration_s"]),
-        hull_preset=hp, hull=HULL_PRESETS[hp], physics_step_s=step, control_rate_hz=rate,
-        disturbance_model=model, disturbance_amplitude_n=float(doc["disturbance"]["amplitude_n"]),
-        geometry=geometry, environment={k: dict(v) for k, v in env.items()},
-        leader_id=int(lead["id"]), leader_path=path, followers=tuple(followers), controller=params,
-        plant={k: float(v) for k, v in doc["plant"].items()}, raw=raw,
-    )
 
 
 def dump_toml(doc: dict) -> str:

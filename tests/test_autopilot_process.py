@@ -16,7 +16,7 @@ from conftest import cli
 from plantproc import free_port, start_plant, stop
 from sitl_plant.metrics import run_metrics
 from sitl_plant.scenario import resolve
-from sitl_plant.sim import simulate
+from sitl_plant.study.simulator import simulate
 from swarmproc import follower_log_metrics, line_formation, start_autopilot, write_vessel_config
 
 

@@ -6,7 +6,7 @@ import pytest
 
 from sitl_plant.metrics import run_metrics
 from sitl_plant.scenario import resolve
-from sitl_plant.sim import simulate
+from sitl_plant.study.simulator import simulate
 
 LIMIT_U_N = 2e5
 LIMIT_R_NM = 1e7

@@ -28,8 +28,8 @@ from autopilot.control.sliding_mode import (
     sway_yaw_smc,
     yaw_rate_smc,
 )
-from sitl_plant.disturbance import PaperDisturbance
-from sitl_plant.hull import HULL_PRESETS, hull_rhs
+from sitl_plant.physics.environment.paper import PaperDisturbance
+from sitl_plant.physics.hull import HULL_PRESETS, hull_rhs
 
 TAU_U_MAX = 2e5
 TAU_R_MAX = 1e7

@@ -7,12 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from sitl_plant.disturbance import NoLoads, PaperDisturbance
-from sitl_plant.environment import (Current, IrregularWaves, VesselGeometry, Wind, build_loads,
+from sitl_plant.physics.environment.paper import NoLoads, PaperDisturbance
+from sitl_plant.physics.environment import (Current, IrregularWaves, VesselGeometry, Wind, build_loads,
                                     jonswap_spectrum)
-from sitl_plant.environment.waves import G_MS2, RHO_WATER_KGM3, froude_krylov_box
-from sitl_plant.environment.wind import GUST_BAND_HZ, HARRIS_LENGTH_M, RHO_AIR_KGM3
-from sitl_plant.hull import HULL_PRESETS, HullParams, hull_rhs, rk4_step
+from sitl_plant.physics.environment.waves import G_MS2, RHO_WATER_KGM3, froude_krylov_box
+from sitl_plant.physics.environment.wind import GUST_BAND_HZ, HARRIS_LENGTH_M, RHO_AIR_KGM3
+from sitl_plant.physics.hull import HULL_PRESETS, HullParams, hull_rhs, rk4_step
 
 PAPER = HULL_PRESETS["paper"]
 GEOM = VesselGeometry.for_paper_hull()

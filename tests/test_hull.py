@@ -10,9 +10,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from autopilot.control.geometry import wrap_pi
-from sitl_plant.disturbance import NoLoads, PaperDisturbance
-from sitl_plant.hull import HULL_PRESETS, HullParams, hull_rhs, rk4_step
-from sitl_plant.paths import Circle, StraightLine, Waypoints
+from sitl_plant.physics.environment.paper import NoLoads, PaperDisturbance
+from sitl_plant.physics.hull import HULL_PRESETS, HullParams, hull_rhs, rk4_step
+from autopilot.paths import Circle, StraightLine, Waypoints
 
 PAPER = HULL_PRESETS["paper"]
 

@@ -7,9 +7,9 @@ import pytest
 
 from autopilot.geodesy import GeoOrigin
 from autopilot.msgs import SCHEMA_VERSION, ActuatorCommand, CommandMode
-from sitl_plant.plant import PlantCore, PlantSettings
+from sitl_plant.process.core import PlantCore, PlantSettings
 from sitl_plant.scenario import resolve
-from sitl_plant.sim import predict_open_loop
+from sitl_plant.study.simulator import predict_open_loop
 
 
 def core(**plant):

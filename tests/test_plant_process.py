@@ -12,7 +12,7 @@ import pytest
 from autopilot.msgs import SCHEMA_VERSION, ActuatorCommand, PlantTick, VesselState
 from plantproc import free_port, read_mcap, start_plant, start_publisher, stop, zenoh_session
 from sitl_plant.scenario import resolve
-from sitl_plant.sim import predict_open_loop
+from sitl_plant.study.simulator import predict_open_loop
 
 TAU = {2: (5e4, 1e6), 3: (3e4, -5e5)}
 

@@ -19,8 +19,8 @@ import time
 import numpy as np
 
 from autopilot.control import FormationController, Geometry, VesselState
-from sitl_plant.disturbance import PaperDisturbance
-from sitl_plant.hull import HULL_PRESETS, hull_rhs, rk4_step
+from sitl_plant.physics.environment.paper import PaperDisturbance
+from sitl_plant.physics.hull import HULL_PRESETS, hull_rhs, rk4_step
 from sitl_plant.scenario import resolve
 
 

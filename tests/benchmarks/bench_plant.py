@@ -19,7 +19,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: shared test helpers
 from plantproc import free_port  # noqa: E402
-from sitl_plant.plant import PlantCore, PlantSettings
+from sitl_plant.process.core import PlantCore, PlantSettings
 from sitl_plant.scenario import build, load_document
 
 

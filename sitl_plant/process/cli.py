@@ -36,19 +36,12 @@ from collections import deque
 
 from autopilot.msgs import SCHEMA_VERSION, Pacing, PlantTick, SimClock
 
-from .plant import PlantCore, PlantSettings
-from .scenario import ScenarioError, resolve
+from .core import PlantCore, PlantSettings
+from .participants import Participants, vessel_id_of
+from sitl_plant.scenario import ScenarioError, resolve
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 log = logging.getLogger("usv-plant")
-
-
-def _vessel_id_of(key: str) -> int | None:
-    parts = key.split("/")
-    try:
-        return int(parts[1]) if len(parts) >= 3 and parts[0] == "usv" else None
-    except ValueError:
-        return None
 
 
 class PlantProcess:
@@ -61,8 +54,6 @@ class PlantProcess:
         self.stop = threading.Event()
         self.inbox: deque[tuple[str, bytes]] = deque()
         self.wake = threading.Event()
-        self.alive: set[int] = set()
-        self.alive_lock = threading.Lock()
         self.session = open_session([args.zenoh], args.connect)
         self.tokens = [self.session.liveliness().declare_token(f"usv/{vid}/alive/plant")
                        for vid in self.core.kinematic_ids + self.core.ids]
@@ -70,11 +61,7 @@ class PlantProcess:
                            for vid in self.core.kinematic_ids + self.core.ids}
         self.clock_pub = self.session.declare_publisher("sim/clock")
         self.cmd_sub = self.session.declare_subscriber("usv/*/cmd", self._on_cmd)
-        self.alive_sub = self.session.liveliness().declare_subscriber("usv/*/alive/autopilot", self._on_alive,
-                                                                      history=True)
-        self.relays_alive: set[int] = set()
-        self.relay_sub = self.session.liveliness().declare_subscriber("usv/*/alive/virtual-leader", self._on_relay,
-                                                                      history=True)
+        self.participants = Participants(self.session, self.core.ids, self.core.kinematic_ids, self.wake)
         from autopilot.recorder import McapRecorder
 
         self.rec = McapRecorder(args.mcap) if args.mcap else None
@@ -89,51 +76,19 @@ class PlantProcess:
         self.inbox.append((str(sample.key_expr), sample.payload.to_bytes()))
         self.wake.set()
 
-    def _on_alive(self, sample) -> None:
-        import zenoh
-
-        vid = _vessel_id_of(str(sample.key_expr))
-        if vid is None:
-            return
-        with self.alive_lock:
-            if sample.kind == zenoh.SampleKind.PUT:
-                self.alive.add(vid)
-            else:
-                self.alive.discard(vid)
-        log.info("autopilot %s %s", vid, "alive" if sample.kind == zenoh.SampleKind.PUT else "gone")
-        self.wake.set()
-
-    def _on_relay(self, sample) -> None:
-        import zenoh
-
-        vid = _vessel_id_of(str(sample.key_expr))
-        if vid is None or vid not in self.core.kinematic_ids:
-            return
-        with self.alive_lock:
-            if sample.kind == zenoh.SampleKind.PUT:
-                self.relays_alive.add(vid)
-            else:
-                self.relays_alive.discard(vid)
-        log.info("relay %s %s", vid, "alive" if sample.kind == zenoh.SampleKind.PUT else "gone")
-        self.wake.set()
-
     def _drain(self) -> None:
         core = self.core
         while self.inbox:
             key, payload = self.inbox.popleft()
-            reason = core.submit(_vessel_id_of(key), payload)
+            reason = core.submit(vessel_id_of(key), payload)
             if reason is not None:
                 n = core.rejected[reason]
                 if n == 1 or n % 100 == 0:
                     log.warning("dropped command on %s: %s (%d so far for this reason)", key, reason, n)
 
-    def _live_followers(self) -> list[int]:
-        with self.alive_lock:
-            return [vid for vid in self.core.ids if vid in self.alive]
-
     def wait_for_autopilots(self, n: int, timeout_s: float) -> bool:
         end = time.monotonic() + timeout_s
-        while len(self._live_followers()) < n and not self.stop.is_set():
+        while len(self.participants.live_autopilots()) < n and not self.stop.is_set():
             if time.monotonic() > end:
                 return False
             time.sleep(0.01)
@@ -144,9 +99,7 @@ class PlantProcess:
         end = time.monotonic() + self.core.settings.lockstep_timeout_s
         while not self.stop.is_set():
             self._drain()
-            with self.alive_lock:
-                relays = [vid for vid in self.core.kinematic_ids if vid in self.relays_alive]
-            pending = [vid for vid in self._live_followers() + relays if not self.core.answered(vid, tick)]
+            pending = [vid for vid in self.participants.lockstep_members() if not self.core.answered(vid, tick)]
             if not pending:
                 break
             if time.monotonic() > end:
@@ -161,55 +114,62 @@ class PlantProcess:
     def run(self) -> int:
         core, args = self.core, self.args
         last_tick = int(round(args.duration / core.h_s)) if args.duration else None
-        period_wall_s = core.h_s / args.speedup
-        t0 = time.monotonic()
         log.info("plant %s: %d dynamic + %d kinematic vessels, physics %.0f Hz, state %.0f Hz, %s",
                  core.scn.name, len(core.ids), len(core.kinematic_ids), 1 / core.h_s,
                  core.settings.state_rate_hz, args.pacing)
+        self._t0 = time.monotonic()
         while not self.stop.is_set() and (last_tick is None or core.tick <= last_tick):
-            k = core.tick
-            lateness_ns = 0
-            if self.pacing == Pacing.PACING_REALTIME:
-                deadline = t0 + k * period_wall_s
-                now = time.monotonic()
-                if now < deadline:
-                    self.stop.wait(deadline - now)
-                else:
-                    lateness_ns = int((now - deadline) * 1e9)
-                    if now - deadline > period_wall_s:
-                        self.overruns += 1
-                        # no burst of catch-up ticks: move the time origin instead
-                        t0 += (now - deadline)
-            start = time.monotonic_ns()
-            wall = time.time_ns()
-            self._drain()
-            waited = 0
-            states = None
-            if core.is_state_tick():
-                states = core.state_messages()
-                for m in states:
-                    self.state_pubs[m.vessel_id].put(m.SerializeToString())
-                if self.pacing == Pacing.PACING_LOCKSTEP:
-                    waited = self._lockstep_wait(k)
-            for vid in core.apply_timeouts():
-                log.warning("vessel %d: command older than %.2f s, thrust and torque zeroed", vid,
-                            core.settings.cmd_timeout_s)
-            clock = SimClock(schema_version=SCHEMA_VERSION, stamp_ns=core.t_ns, tick=k, physics_step_ns=core.h_ns,
-                             pacing=self.pacing, speedup=args.speedup)
-            self.clock_pub.put(clock.SerializeToString())
-            if self.rec:
-                self._record(states, wall)
-            t_sim = core.t_ns
-            core.step()
-            if self.rec:
-                n_stale = sum(core.stale)
-                self.rec.write("plant/tick", PlantTick(
-                    schema_version=SCHEMA_VERSION, stamp_ns=t_sim, tick=k, wall_ns=wall, lateness_ns=lateness_ns,
-                    compute_ns=time.monotonic_ns() - start - waited, waited_ns=waited,
-                    commands_fresh=len(core.ids) - n_stale, commands_stale=n_stale,
-                    lockstep_timeouts=self.lockstep_timeouts, rejected_total=sum(core.rejected.values()),
-                ), t_sim, wall)
+            lateness_ns = self._pace(core.tick) if self.pacing == Pacing.PACING_REALTIME else 0
+            self._tick(lateness_ns)
         return 0
+
+    def _pace(self, k: int) -> int:
+        """Real time: sleep until tick k's deadline t0 + k h / speedup; returns the lateness (ns).
+        An overrun moves the time origin instead of bursting catch-up ticks."""
+        period_wall_s = self.core.h_s / self.args.speedup
+        deadline = self._t0 + k * period_wall_s
+        now = time.monotonic()
+        if now < deadline:
+            self.stop.wait(deadline - now)
+            return 0
+        if now - deadline > period_wall_s:
+            self.overruns += 1
+            self._t0 += (now - deadline)
+        return int((now - deadline) * 1e9)
+
+    def _tick(self, lateness_ns: int) -> None:
+        """One physics tick: commands in, states out (and the lockstep wait), clock, record, step."""
+        core = self.core
+        k = core.tick
+        start = time.monotonic_ns()
+        wall = time.time_ns()
+        self._drain()
+        waited = 0
+        states = None
+        if core.is_state_tick():
+            states = core.state_messages()
+            for m in states:
+                self.state_pubs[m.vessel_id].put(m.SerializeToString())
+            if self.pacing == Pacing.PACING_LOCKSTEP:
+                waited = self._lockstep_wait(k)
+        for vid in core.apply_timeouts():
+            log.warning("vessel %d: command older than %.2f s, thrust and torque zeroed", vid,
+                        core.settings.cmd_timeout_s)
+        clock = SimClock(schema_version=SCHEMA_VERSION, stamp_ns=core.t_ns, tick=k, physics_step_ns=core.h_ns,
+                         pacing=self.pacing, speedup=self.args.speedup)
+        self.clock_pub.put(clock.SerializeToString())
+        if self.rec:
+            self._record(states, wall)
+        t_sim = core.t_ns
+        core.step()
+        if self.rec:
+            n_stale = sum(core.stale)
+            self.rec.write("plant/tick", PlantTick(
+                schema_version=SCHEMA_VERSION, stamp_ns=t_sim, tick=k, wall_ns=wall, lateness_ns=lateness_ns,
+                compute_ns=time.monotonic_ns() - start - waited, waited_ns=waited,
+                commands_fresh=len(core.ids) - n_stale, commands_stale=n_stale,
+                lockstep_timeouts=self.lockstep_timeouts, rejected_total=sum(core.rejected.values()),
+            ), t_sim, wall)
 
     def _record(self, states, wall) -> None:
         core, rec = self.core, self.rec
@@ -228,7 +188,8 @@ class PlantProcess:
                 "ticks": core.tick, "stale_events": core.stale_events, "lockstep_timeouts": self.lockstep_timeouts,
                 "overruns": self.overruns, **{f"rejected_{k}": v for k, v in core.rejected.items()}})
             self.rec.close()
-        for obj in [self.cmd_sub, self.alive_sub, self.relay_sub, *self.tokens]:
+        self.participants.close()
+        for obj in [self.cmd_sub, *self.tokens]:
             try:
                 obj.undeclare()
             except Exception:  # noqa: BLE001 - shutting down anyway
@@ -264,7 +225,7 @@ def main(argv: list[str] | None = None) -> int:
         print("usv-plant: error: --speedup must be > 0", file=sys.stderr)
         return 2
     try:
-        from .scenario import load_document
+        from sitl_plant.scenario import load_document
 
         preset = args.preset
         if preset is None and "practical" in load_document(args.scenario).get("presets", {}):
@@ -283,7 +244,7 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, on_signal)
     try:
         if args.wait_autopilots and not proc.wait_for_autopilots(args.wait_autopilots, args.wait_timeout):
-            log.error("only %d of %d autopilots alive after %.0f s", len(proc._live_followers()),
+            log.error("only %d of %d autopilots alive after %.0f s", len(proc.participants.live_autopilots()),
                       args.wait_autopilots, args.wait_timeout)
         print("ready", flush=True)
         return proc.run()

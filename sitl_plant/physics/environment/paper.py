@@ -1,7 +1,9 @@
-"""Environmental loads W = (d_u, d_v, d_r) in the body frame.
+"""The paper's sinusoidal disturbance (Sec. 5), and the zero load.
 
-Only the paper's disturbance for now (irregular waves, wind and current come with the plant
-process). A load model is a callable ``loads(t_s, x) -> (N, 3)``.
+    W(t) = A * [sin(0.2 t), 1 + 2 sin(0.3 t), 2]   (N, N, N.m), A = ``amplitude`` (default 4 kN),
+
+the same for every hull and independent of the state. A load model is a callable
+``loads(t_s, x) -> (N, 3)`` (body frame).
 """
 
 from __future__ import annotations

@@ -11,9 +11,9 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .metrics import controller_label, run_metrics
-from .scenario import resolve
-from .sim import simulate
+from sitl_plant.metrics import controller_label, run_metrics
+from sitl_plant.scenario import resolve
+from .simulator import simulate
 
 
 @dataclass(frozen=True)
@@ -27,7 +27,7 @@ class Job:
 
 
 def default_preset(scenario: str) -> str | None:
-    from .scenario import load_document
+    from sitl_plant.scenario import load_document
 
     presets = load_document(scenario).get("presets", {})
     return "paper" if "paper" in presets else None

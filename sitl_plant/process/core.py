@@ -1,5 +1,5 @@
 """The plant's core, without transport: N hulls integrated together, commands held (ZOH), stale
-commands zeroed, bad payloads rejected and counted. ``plant_cli`` wraps it in a zenoh process;
+commands zeroed, bad payloads rejected and counted. ``process/cli.py`` wraps it in a zenoh process;
 tests drive it directly (injectable transport, STYLE.md 12).
 
 Reads:  ActuatorCommand payloads of ``usv/<id>/cmd`` (``submit``)
@@ -18,8 +18,8 @@ from google.protobuf.message import DecodeError
 from autopilot.geodesy import GeoOrigin
 from autopilot.msgs import SCHEMA_VERSION, ActuatorCommand, CommandMode, EnvironmentLoads, VesselState
 
-from .hull import hull_rhs, rk4_step
-from .scenario import Scenario
+from sitl_plant.physics.hull import hull_rhs, rk4_step
+from sitl_plant.scenario import Scenario
 
 # Beyond these a command is a bug, not a thrust: rejected as out of range (the printed law of the
 # paper peaks near 1e7 N and 1e11 N.m, which still passes).

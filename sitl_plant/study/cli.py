@@ -14,7 +14,7 @@ import argparse
 import json
 import sys
 
-from .scenario import ScenarioError, builtin_names, load_document
+from sitl_plant.scenario import ScenarioError, builtin_names, load_document
 
 
 def _progress_printer(label: str):

@@ -18,7 +18,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from sitl_plant.hull import HullParams
+from sitl_plant.physics.hull import HullParams
 
 from .current import Current
 from .paper import NoLoads, PaperDisturbance

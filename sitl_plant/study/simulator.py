@@ -21,8 +21,8 @@ import numpy as np
 from autopilot.control import Disturbance, FormationController, VesselState
 from autopilot.control.controller import ControllerStatus
 
-from .hull import hull_rhs, rk4_step
-from .scenario import Scenario
+from sitl_plant.physics.hull import hull_rhs, rk4_step
+from sitl_plant.scenario import Scenario
 
 # Sane bounds for a ~120 t hull; beyond them the run is declared unstable.
 MAX_SPEED_MS = 50.0
@@ -62,11 +62,8 @@ def simulate(scn: Scenario, progress=None) -> SimResult:
     ctrls = [FormationController(scn.controller) for _ in scn.followers]
     geoms = [f.geometry for f in scn.followers]
     x = np.array([f.initial.as_tuple() for f in scn.followers], dtype=float)
-    h = scn.physics_step_s
-    m = scn.physics_per_tick
-    period = scn.control_period_s
+    h, m, period = scn.physics_step_s, scn.physics_per_tick, scn.control_period_s
     ticks = int(math.floor(scn.duration_s / period + 1e-9)) + 1
-
     t_rec = np.full(ticks, np.nan)
     lead_rec = np.full((ticks, 6), np.nan)
     x_rec = np.full((ticks, n, 6), np.nan)
@@ -109,12 +106,12 @@ def simulate(scn: Scenario, progress=None) -> SimResult:
             progress(k / ticks)
     sl = slice(0, k_end if not stable else ticks)
     st_arr = np.array(st_rows, dtype=float).reshape(len(st_rows), n, len(STATUS_FIELDS))
-    st_rec = {name: st_arr[:, :, j] for j, name in enumerate(STATUS_FIELDS)}
     return SimResult(
         scenario=scn.name, t_s=t_rec[sl], leader=lead_rec[sl], follower_ids=[fs.vessel_id for fs in scn.followers],
-        state=x_rec[sl], tau=tau_rec[sl], loads=w_rec[sl], status=st_rec,
-        stable=stable, failure=failure, failure_time_s=t_fail,
-        meta={"control_rate_hz": scn.control_rate_hz, "physics_step_s": h, "duration_s": scn.duration_s},
+        state=x_rec[sl], tau=tau_rec[sl], loads=w_rec[sl],
+        status={name: st_arr[:, :, j] for j, name in enumerate(STATUS_FIELDS)}, stable=stable, failure=failure,
+        failure_time_s=t_fail, meta={"control_rate_hz": scn.control_rate_hz, "physics_step_s": h,
+                                     "duration_s": scn.duration_s},
     )
 
 

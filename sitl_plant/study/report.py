@@ -5,7 +5,9 @@ from __future__ import annotations
 import datetime as _dt
 from pathlib import Path
 
-from .scenario import resolve
+from sitl_plant.scenario import resolve
+
+from .plan import CONTROLLERS, PERTURB_M, SCENARIOS
 
 RMS_OK_M = 0.5
 
@@ -82,9 +84,14 @@ def _sets(m: dict) -> str:
     return " ".join(f"--set {s}" for s in m.get("overrides", [])) or "(none)"
 
 
-def write_report(out: Path, results: list[dict], quick: bool, elapsed_s: float, workers: int) -> Path:
-    from .reproduce import CONTROLLERS, SCENARIOS
+LABELS = {k: v[0] for k, v in CONTROLLERS.items()} | {"practical": "practical preset"}
 
+
+def _paper_scenarios() -> dict:
+    return {s: resolve(s, "paper") for s in SCENARIOS}
+
+
+def write_report(out: Path, results: list[dict], quick: bool, elapsed_s: float, workers: int) -> Path:
     L: list[str] = []
     w = L.append
     w("# Reproduction report: bioinspired hybrid sliding-mode formation control\n")
@@ -100,11 +107,24 @@ def write_report(out: Path, results: list[dict], quick: bool, elapsed_s: float, 
       "*chatter* = total variation of the command / (2 × its peak), the number of full peak-to-peak swings "
       "(≈ 1–10 for a smooth transient, thousands when the sign flips every tick).\n")
 
-    # --- choices -------------------------------------------------------------------------
+    _choices(w, out, results)
+    _main_table(w, out, results)
+    _claims(w, out, results)
+    _sensitivity(w, out, results)
+    _rates(w, out, results)
+    _practical(w, out, results)
+    _batch(w, out, results)
+    p = out / "REPORT.md"
+    p.write_text("\n".join(L) + "\n")
+    return p
+
+
+def _choices(w, out: Path, results: list[dict]) -> None:
     w("## 1. What the paper leaves open, and what we chose\n")
     w("| choice | paper-line | paper-circle | where |")
     w("|---|---|---|---|")
-    scs = {s: resolve(s, "paper") for s in SCENARIOS}
+    scs = _paper_scenarios()
+
     def both(fn):
         return " | ".join(fn(scs[s]) for s in SCENARIOS)
     w(f"| leader path | {both(lambda s: type(s.leader_path).__name__ + (f' R={s.leader_path.radius_m:g} m' if hasattr(s.leader_path, 'radius_m') else ''))} | `leader.*` |")
@@ -121,29 +141,30 @@ def write_report(out: Path, results: list[dict], quick: bool, elapsed_s: float, 
     w("| shunting discretisation | exact solution of (14) with the error held over the tick (stays in [−D, B]) | `controller.sh_disc` |")
     w("")
 
-    # --- main ----------------------------------------------------------------------------
+
+def _main_table(w, out: Path, results: list[dict]) -> None:
     w("## 2. The paper's scenarios × controllers\n")
     w("Paper preset = the law as printed, the paper's gains, disputed signs as printed, the disturbance fed forward, "
       "no actuator limits; practical = section 6.\n")
     w("| scenario | controller | rate | result | per follower: peak u, settle dist/angle, RMS dist/angle, peak τu, τr |")
     w("|---|---|---|---|---|")
-    labels = {k: v[0] for k, v in CONTROLLERS.items()} | {"practical": "practical preset"}
     for scn in SCENARIOS:
         for key in list(CONTROLLERS) + ["practical"]:
             m = _one(results, section="main", scn=scn, ctrl=key)
             if m:
-                w(f"| {scn} | {labels[key]} | {m['control_rate_hz']:g} Hz | {_verdict(m)} | {'<br>'.join(_row(m))} |")
+                w(f"| {scn} | {LABELS[key]} | {m['control_rate_hz']:g} Hz | {_verdict(m)} | {'<br>'.join(_row(m))} |")
     w("")
     for scn in SCENARIOS:
         w(f"### {scn}\n")
         for key in list(CONTROLLERS) + ["practical"]:
             d = Path("runs") / scn / key
             if (out / d / "trajectories.png").exists():
-                w(f"**{labels[key]}**\n")
+                w(f"**{LABELS[key]}**\n")
                 w(f"![trajectories]({d}/trajectories.png) ![errors]({d}/errors.png)")
                 w(f"![velocities]({d}/velocities.png) ![forces]({d}/forces.png)\n")
 
-    # --- claims --------------------------------------------------------------------------
+
+def _claims(w, out: Path, results: list[dict]) -> None:
     w("## 3. The paper's headline claims\n")
     bio_l = _one(results, section="main", scn="paper-line", ctrl="bio+smc")
     bs_l = _one(results, section="main", scn="paper-line", ctrl="bs+smc")
@@ -201,7 +222,8 @@ def write_report(out: Path, results: list[dict], quick: bool, elapsed_s: float, 
               f"(paper figures: ~1e6–1e7 N and ~1e9 N·m).")
     w("")
 
-    # --- signs and sensitivities -----------------------------------------------------------
+
+def _sensitivity(w, out: Path, results: list[dict]) -> None:
     w("## 4. Sensitivity of the printed law (bioinspired + SMC, paper preset), one choice at a time\n")
     w("Includes the disputed signs: `kv_sign` (+1 printed (28), −1 from (27)) and `sw2_sign` (−1 printed (29), "
       "+1 from the model derivation). The v_L sign of (12)/(17) has no effect here: the virtual leader has v_L = 0.\n")
@@ -222,9 +244,10 @@ def write_report(out: Path, results: list[dict], quick: bool, elapsed_s: float, 
       "one) with a positive sign, and the reaching term must enter with −sgn(s2): the printed sign. The model "
       "derivation that treats Γ̇v as exogenous only sees the slower path through −m11 u r / m22 and gets the opposite sign.\n")
 
-    # --- rates -----------------------------------------------------------------------------
+
+def _rates(w, out: Path, results: list[dict]) -> None:
+    scs = _paper_scenarios()
     w("## 5. Control rate 20–1000 Hz (sampled data, command held between ticks)\n")
-    from .reproduce import PERTURB_M
 
     w("Physics step 1 ms in all rows. Each cell is the nominal start plus starts nudged by "
       f"{', '.join(f'{e:g}' for e in PERTURB_M[1:])} m: ✓ all converged, ~ all stable but not all settled, "
@@ -256,7 +279,7 @@ def write_report(out: Path, results: list[dict], quick: bool, elapsed_s: float, 
                 else:
                     break
             min_rate[(scn, key)] = ok
-            w(f"| {scn} | {labels[key]} | " + " | ".join(cells) + f" | {_n(ok, '{:g} Hz')} |")
+            w(f"| {scn} | {LABELS[key]} | " + " | ".join(cells) + f" | {_n(ok, '{:g} Hz')} |")
     w("")
     w("\"Minimum stable rate\" = the lowest rate from which every higher rate in the sweep is stable.\n")
     for scn in SCENARIOS:
@@ -266,7 +289,8 @@ def write_report(out: Path, results: list[dict], quick: bool, elapsed_s: float, 
           f"({'consistent' if mr is not None and abs(mr - pr) < 1e-9 else 'MISMATCH: update presets.paper.control.rate_hz in ' + scn + '.toml'}).")
     w("")
 
-    # --- practical -------------------------------------------------------------------------
+
+def _practical(w, out: Path, results: list[dict]) -> None:
     prac = resolve(SCENARIOS[0], "practical").controller
     w("## 6. The practical preset (what the autopilot runs by default)\n")
     w(f"Limits: |τu| ≤ {prac.tau_u_max_n:.3g} N and |τr| ≤ {prac.tau_r_max_nm:.3g} N·m. For this 120 t hull "
@@ -312,8 +336,11 @@ def write_report(out: Path, results: list[dict], quick: bool, elapsed_s: float, 
         for r in _by(results, section="psweep", scn=scn):
             w(f"| {scn} | {r['tag']['param']} | {r['tag']['value']} | {_verdict(r)} | {'<br>'.join(_row(r))} |")
     w("")
+
+
+def _batch(w, out: Path, results: list[dict]) -> None:
     w("**Seeded batch of random initial poses** (each follower at rest 3–20 m from its slot in a random direction, "
-      "heading within ±90° of the leader's; seeds fixed in `reproduce.py`):\n")
+      "heading within ±90° of the leader's; seeds fixed in `sitl_plant/study/plan.py`):\n")
     w("| scenario | yaw law | runs | stable | converged | worst RMS distance (m) | worst settle (s) | peak |τu| (N) | peak |τr| (N·m) | median chatter τr |")
     w("|---|---|---|---|---|---|---|---|---|---|")
     failures = []
@@ -340,6 +367,3 @@ def write_report(out: Path, results: list[dict], quick: bool, elapsed_s: float, 
         for scn, r in failures[:20]:
             w(f"- {scn} #{r['tag']['value']} (practical): {_verdict(r)}; `{_sets(r)}`")
         w("")
-    p = out / "REPORT.md"
-    p.write_text("\n".join(L) + "\n")
-    return p
