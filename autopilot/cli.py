@@ -62,8 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     proc = AutopilotProcess(cfg)
 
     def on_signal(signum, frame):
-        proc.stop.set()
-        proc.state_event.set()
+        proc.request_stop()
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)

@@ -88,14 +88,18 @@ def load(path: str | Path, overrides: dict[str, Any] | None = None) -> Autopilot
     return validate(doc, source=str(p), base=p.parent)
 
 
-def validate(doc: dict, source: str = "", base: Path = Path(".")) -> AutopilotConfig:
-    problems: list[str] = []
+class _Fields:
+    """Reads typed fields out of the document, collecting every problem instead of stopping."""
 
-    def get(sec, key, kind, default=None, required=True):
-        table = doc.get(sec, {})
+    def __init__(self, doc: dict) -> None:
+        self.doc = doc
+        self.problems: list[str] = []
+
+    def get(self, sec, key, kind, default=None, required=True):
+        table = self.doc.get(sec, {})
         if key not in table:
             if required:
-                problems.append(f"{sec}.{key}: missing")
+                self.problems.append(f"{sec}.{key}: missing")
             return default
         v = table[key]
         ok = {
@@ -106,70 +110,92 @@ def validate(doc: dict, source: str = "", base: Path = Path(".")) -> AutopilotCo
             "list": isinstance(v, list) and all(isinstance(x, str) for x in v),
         }[kind]
         if not ok:
-            problems.append(f"{sec}.{key}: expected {kind}, got {v!r}")
+            self.problems.append(f"{sec}.{key}: expected {kind}, got {v!r}")
             return default
         return v
 
+    def enum(self, sec, key, enum_t, default):
+        text = self.get(sec, key, "str", default.value)
+        try:
+            return enum_t(text)
+        except ValueError:
+            self.problems.append(f"{sec}.{key}: {text!r} is not one of {', '.join(m.value for m in enum_t)}")
+            return default
+
+    def in_range(self, name, v, lo, hi, unit=""):
+        if v is not None and not lo <= v <= hi:
+            self.problems.append(f"{name}: {v} outside [{lo:g}, {hi:g}]{' ' + unit if unit else ''}")
+
+
+def _unknown_fields(doc: dict) -> list[str]:
+    out = []
     for sec, table in doc.items():
         if sec not in _KNOWN:
-            problems.append(f"{sec}: unknown section")
+            out.append(f"{sec}: unknown section")
         elif _KNOWN[sec] is not None and isinstance(table, dict):
-            problems += [f"{sec}.{k}: unknown field" for k in table if k not in _KNOWN[sec]]
-    sysid = get("vehicle", "sysid", "int", 0)
-    if sysid is not None and not 1 <= sysid <= 254:
-        problems.append(f"vehicle.sysid: {sysid} outside 1..254")
-    role_s = get("vehicle", "role", "str", "follower")
-    try:
-        role = Role(role_s)
-    except ValueError:
-        problems.append(f"vehicle.role: {role_s!r} is not one of follower, leader, virtual-leader")
-        role = Role.FOLLOWER
-    arm = get("vehicle", "arm_on_start", "bool", True, required=False)
-    endpoints = get("mavlink", "endpoints", "list", [])
-    for e in endpoints or []:
-        if not e.startswith(_ENDPOINT_PREFIXES) or ":" not in e.split(":", 1)[1]:
-            problems.append(f"mavlink.endpoints: {e!r} is not like udpout:HOST:PORT / udpin:HOST:PORT")
-    key_file = get("mavlink", "signing_key_file", "str", "", required=False)
-    zen = get("zenoh", "endpoint", "str", "")
+            out += [f"{sec}.{k}: unknown field" for k in table if k not in _KNOWN[sec]]
+    return out
+
+
+def _endpoint_problems(endpoints: list[str], zen: str) -> list[str]:
+    out = [f"mavlink.endpoints: {e!r} is not like udpout:HOST:PORT / udpin:HOST:PORT" for e in endpoints
+           if not e.startswith(_ENDPOINT_PREFIXES) or ":" not in e.split(":", 1)[1]]
     if zen and not zen.startswith(("tcp/", "udp/", "tls/", "quic/")):
-        problems.append(f"zenoh.endpoint: {zen!r} is not like tcp/127.0.0.1:7447")
-    rate = get("loop", "rate_hz", "num", 50.0)
-    if rate is not None and not 1.0 <= rate <= 1000.0:
-        problems.append(f"loop.rate_hz: {rate} outside [1, 1000] Hz")
-    scale = get("loop", "time_scale", "num", 1.0, required=False)
-    if scale is not None and not 0.01 <= scale <= 100.0:
-        problems.append(f"loop.time_scale: {scale} outside [0.01, 100]")
-    pacing_s = get("loop", "pacing", "str", "realtime")
-    try:
-        pacing = Pacing(pacing_s)
-    except ValueError:
-        problems.append(f"loop.pacing: {pacing_s!r} is not one of realtime, lockstep")
-        pacing = Pacing.REALTIME
-    log_dir = get("paths", "log_dir", "str", "logs")
-    param_file = get("paths", "param_file", "str", "", required=False)
-    lat = get("geodesy", "origin_lat_deg", "num", 0.0)
-    lon = get("geodesy", "origin_lon_deg", "num", 0.0)
-    if lat is not None and not -89 <= lat <= 89:
-        problems.append(f"geodesy.origin_lat_deg: {lat} outside [-89, 89]")
-    if lon is not None and not -180 <= lon <= 180:
-        problems.append(f"geodesy.origin_lon_deg: {lon} outside [-180, 180]")
+        out.append(f"zenoh.endpoint: {zen!r} is not like tcp/127.0.0.1:7447")
+    return out
+
+
+def _waypoints(doc: dict, problems: list[str]) -> list:
     wps = doc.get("leader", {}).get("waypoints", [])
     if not (isinstance(wps, list) and all(isinstance(p, list) and len(p) == 2 and all(
             isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in p) for p in wps)):
         problems.append("leader.waypoints: expected a list of [x_n_m, y_e_m] pairs")
-        wps = []
-    elif len(wps) == 1:
+        return []
+    if len(wps) == 1:
         problems.append("leader.waypoints: at least two points are needed")
-    params = doc.get("params", {})
+    return wps
+
+
+def _param_problems(params: dict) -> list[str]:
     from autopilot.param_store import ParamStore
 
+    out = []
     for name, v in params.items():
         try:
             ParamStore.spec(name).coerce(v)
         except ParamError as exc:
-            problems.append(f"params.{name}: {exc}")
-    if problems:
-        raise ConfigError(problems)
+            out.append(f"params.{name}: {exc}")
+    return out
+
+
+def validate(doc: dict, source: str = "", base: Path = Path(".")) -> AutopilotConfig:
+    f = _Fields(doc)
+    f.problems += _unknown_fields(doc)
+    sysid = f.get("vehicle", "sysid", "int", 0)
+    if sysid is not None and not 1 <= sysid <= 254:
+        f.problems.append(f"vehicle.sysid: {sysid} outside 1..254")
+    role = f.enum("vehicle", "role", Role, Role.FOLLOWER)
+    arm = f.get("vehicle", "arm_on_start", "bool", True, required=False)
+    endpoints = f.get("mavlink", "endpoints", "list", [])
+    key_file = f.get("mavlink", "signing_key_file", "str", "", required=False)
+    zen = f.get("zenoh", "endpoint", "str", "")
+    f.problems += _endpoint_problems(endpoints or [], zen)
+    rate = f.get("loop", "rate_hz", "num", 50.0)
+    f.in_range("loop.rate_hz", rate, 1.0, 1000.0, "Hz")
+    scale = f.get("loop", "time_scale", "num", 1.0, required=False)
+    f.in_range("loop.time_scale", scale, 0.01, 100.0)
+    pacing = f.enum("loop", "pacing", Pacing, Pacing.REALTIME)
+    log_dir = f.get("paths", "log_dir", "str", "logs")
+    param_file = f.get("paths", "param_file", "str", "", required=False)
+    lat = f.get("geodesy", "origin_lat_deg", "num", 0.0)
+    lon = f.get("geodesy", "origin_lon_deg", "num", 0.0)
+    f.in_range("geodesy.origin_lat_deg", lat, -89, 89)
+    f.in_range("geodesy.origin_lon_deg", lon, -180, 180)
+    wps = _waypoints(doc, f.problems)
+    params = doc.get("params", {})
+    f.problems += _param_problems(params)
+    if f.problems:
+        raise ConfigError(f.problems)
 
     def path_of(s):
         return None if not s else (Path(s) if Path(s).is_absolute() else base / s)

@@ -1,5 +1,5 @@
-"""zenoh session configuration shared by every process: peer mode, explicit TCP endpoints,
-multicast scouting off (DESIGN.md, Contracts)."""
+"""zenoh for every process: the one session configuration (peer mode, explicit TCP endpoints,
+multicast scouting off; DESIGN.md, Contracts) and the autopilot's endpoint, ``ZenohLink``."""
 
 from __future__ import annotations
 
@@ -22,3 +22,35 @@ def open_session(listen: list[str], connect: list[str] | None = None):
     import zenoh
 
     return zenoh.open(zenoh_config(listen, connect))
+
+
+class ZenohLink:
+    """One vessel's zenoh endpoint (DESIGN.md, Contracts):
+
+    Reads:  usv/<id>/state    own VesselState payloads -> ``on_state(payload: bytes)`` (zenoh thread)
+    Writes: usv/<id>/cmd      ActuatorCommand payloads (``publish_cmd``)
+            usv/<id>/status   ControllerStatus payloads (``publish_status``)
+            liveliness usv/<id>/alive/<liveliness>  ("autopilot": the lockstep plant waits for it)
+    """
+
+    def __init__(self, sysid: int, endpoint: str, liveliness: str, on_state) -> None:
+        self.session = open_session(["tcp/127.0.0.1:0"], [endpoint])
+        self._state_sub = self.session.declare_subscriber(
+            f"usv/{sysid}/state", lambda sample: on_state(sample.payload.to_bytes()))
+        self._cmd_pub = self.session.declare_publisher(f"usv/{sysid}/cmd")
+        self._status_pub = self.session.declare_publisher(f"usv/{sysid}/status")
+        self._token = self.session.liveliness().declare_token(f"usv/{sysid}/alive/{liveliness}")
+
+    def publish_cmd(self, payload: bytes) -> None:
+        self._cmd_pub.put(payload)
+
+    def publish_status(self, payload: bytes) -> None:
+        self._status_pub.put(payload)
+
+    def close(self) -> None:
+        for obj in (self._state_sub, self._token):
+            try:
+                obj.undeclare()
+            except Exception:  # noqa: BLE001 - shutting down anyway
+                pass
+        self.session.close()

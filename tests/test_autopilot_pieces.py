@@ -7,7 +7,7 @@ import pytest
 
 from autopilot.control.params import ParamError
 from autopilot.geodesy import GeoOrigin
-from autopilot.leader import HDG_UNKNOWN, LeaderTracker
+from autopilot.leader_tracker import HDG_UNKNOWN, LeaderTracker
 from autopilot.loop import FixedRateLoop
 from autopilot.param_store import (
     ALL_PARAMS,
@@ -20,7 +20,7 @@ from autopilot.param_store import (
     encode,
     mav_type,
 )
-from sitl_plant.paths import Circle
+from autopilot.paths import Circle
 
 
 class FakeClock:

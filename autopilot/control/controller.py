@@ -161,12 +161,35 @@ class FormationController:
     # ------------------------------------------------------------------------------------
     def _update(self, dt, own, leader, geom, dist):
         p = self.params
-        hull = self.hull
         u, v, r = own.u_ms, own.v_ms, own.r_rads
-        d = p.cp_offset_m
-        err: FormationErrors = formation_errors(own, leader, geom, d)  # (2)-(10)
+        err: FormationErrors = formation_errors(own, leader, geom, p.cp_offset_m)  # (2)-(10)
+        vx, vy, vp, g_u, g_v, g_r = self._virtual_velocity(dt, err, leader, r, geom)
+        g_u_dot = self._d_gu.update(g_u, dt)
+        g_v_dot = self._d_gv.update(g_v, dt)
+        if p.dist_ff:
+            d_u, d_v, d_r = dist.du_n, dist.dv_n, dist.dr_nm
+            d_v_dot = self._d_dv.update(d_v, dt)
+        else:
+            d_u = d_v = d_r = d_v_dot = 0.0
+        tau_u_unsat, tau_u, s_surge, int_u_new = self._surge(dt, u, v, r, g_u, g_u_dot, d_u)
+        r_ref, tau_r_unsat, tau_r, s_yaw, int_r_new = self._yaw(dt, u, v, r, tau_u, g_v, g_v_dot, g_r,
+                                                                (d_u, d_v, d_v_dot, d_r))
+        if not all(map(math.isfinite, (tau_u, tau_r, vx, vy, vp, int_u_new, int_r_new))):
+            return None, None
+        self.v_x, self.v_y, self.v_psi = vx, vy, vp
+        self.int_surge, self.int_yaw = int_u_new, int_r_new
+        status = ControllerStatus(
+            err.e_x_m, err.e_y_m, err.e_psi_rad, err.dist_m, err.angle_rad,
+            vx, vy, vp, g_u, g_v, g_r, g_u_dot, g_v_dot, r_ref, s_surge, s_yaw,
+            int_u_new, int_r_new, tau_u_unsat, tau_r_unsat, tau_u, tau_r,
+            tau_u != tau_u_unsat, tau_r != tau_r_unsat, False,
+        )
+        return Command(tau_u, tau_r), status
 
-        # --- virtual velocity ------------------------------------------------------------
+    def _virtual_velocity(self, dt, err, leader, r, geom):
+        """Shunting states (16) and virtual velocities (17), or raw errors and (12); Gamma_u clamped."""
+        p = self.params
+        d = p.cp_offset_m
         if p.virtual == VirtualLaw.BIOINSPIRED:
             vx = shunting_step(self.v_x, err.e_x_m, p.sh_a1, p.sh_b1, p.sh_d1, dt, p.sh_disc)  # (16)
             vy = shunting_step(self.v_y, err.e_y_m, p.sh_a2, p.sh_b2, p.sh_d2, dt, p.sh_disc)
@@ -176,38 +199,36 @@ class FormationController:
             vx, vy, vp = err.e_x_m, err.e_y_m, err.e_psi_rad
             g_u, g_v, g_r = backstepping_velocity(err, leader, r, geom, d, p.k1, p.k2, p.k3, p.vl_sign)  # (12)
         g_u = min(max(g_u, p.u_ref_min_ms), p.u_ref_max_ms)
-        g_u_dot = self._d_gu.update(g_u, dt)
-        g_v_dot = self._d_gv.update(g_v, dt)
+        return vx, vy, vp, g_u, g_v, g_r
 
-        if p.dist_ff:
-            d_u, d_v, d_r = dist.du_n, dist.dv_n, dist.dr_nm
-            d_v_dot = self._d_dv.update(d_v, dt)
-        else:
-            d_u = d_v = d_r = d_v_dot = 0.0
-
-        # --- surge channel ---------------------------------------------------------------
-        nan = math.nan
+    def _surge(self, dt, u, v, r, g_u, g_u_dot, d_u):
+        """Surge channel: SMC (18)-(22) with conditional integration, or backstepping (31); limited.
+        Returns (tau_u unsaturated, tau_u, s1 or nan, new surge integral)."""
+        p = self.params
         int_u_new = self.int_surge
         if p.dynamic == DynamicLaw.SMC:
             inc_u = (u - g_u) * dt
-            sm = surge_smc(hull, u, v, r, g_u, g_u_dot, self.int_surge + inc_u, self._surge_gains, d_u)  # (18)-(22)
+            sm = surge_smc(self.hull, u, v, r, g_u, g_u_dot, self.int_surge + inc_u, self._surge_gains, d_u)  # (18)-(22)
             tau_u_unsat, s_surge = sm.tau_u_n, sm.s1
             # d tau_u / d int = -eta1 lam1 sw'(s1) <= 0
             int_u_new = integrate_conditionally(self.int_surge, inc_u, -1.0, tau_u_unsat, p.tau_u_max_n)
         else:
-            tau_u_unsat = backstepping_surge(hull, u, v, r, g_u, g_u_dot, p.bs_k6)  # (31)
-            s_surge = nan
-        tau_u = clamp(tau_u_unsat, p.tau_u_max_n)
+            tau_u_unsat = backstepping_surge(self.hull, u, v, r, g_u, g_u_dot, p.bs_k6)  # (31)
+            s_surge = math.nan
+        return tau_u_unsat, clamp(tau_u_unsat, p.tau_u_max_n), s_surge, int_u_new
 
-        # --- yaw channel -----------------------------------------------------------------
+    def _yaw(self, dt, u, v, r, tau_u, g_v, g_v_dot, g_r, loads):
+        """Yaw channel: the printed sway SMC (23)-(30), the cp_rate yaw-rate loop, or backstepping (32).
+        Returns (r_ref, tau_r unsaturated, tau_r, s2 / s_r or nan, new yaw integral)."""
+        p, hull = self.params, self.hull
+        d_u, d_v, d_v_dot, d_r = loads
         int_r_new = self.int_yaw
         if p.yaw_mode == YawMode.CP_RATE:
             # Lateral row at the control point: v_F + d r_F = Gamma_v + d r_F  (Gamma_v holds -d r_F)
-            r_ref = clamp(r + (g_v - v) / d, p.yr_max)
+            r_ref = clamp(r + (g_v - v) / p.cp_offset_m, p.yr_max)
         else:
             r_ref = g_r
         r_ref_dot = self._d_gr.update(r_ref, dt)
-
         if p.dynamic == DynamicLaw.SMC and p.yaw_mode == YawMode.PRINTED:
             u_dot = (hull.m22 * v * r - hull.d11 * u + tau_u + d_u) / hull.m11  # surge row of (1)
             inc_r = (v - g_v) * dt
@@ -222,20 +243,8 @@ class FormationController:
             int_r_new = integrate_conditionally(self.int_yaw, inc_r, -1.0, tau_r_unsat, p.tau_r_max_nm)
         else:
             tau_r_unsat = backstepping_yaw(hull, u, v, r, r_ref, r_ref_dot, p.bs_k7)  # (32)
-            s_yaw = nan
-        tau_r = clamp(tau_r_unsat, p.tau_r_max_nm)
-
-        if not all(map(math.isfinite, (tau_u, tau_r, vx, vy, vp, int_u_new, int_r_new))):
-            return None, None
-        self.v_x, self.v_y, self.v_psi = vx, vy, vp
-        self.int_surge, self.int_yaw = int_u_new, int_r_new
-        status = ControllerStatus(
-            err.e_x_m, err.e_y_m, err.e_psi_rad, err.dist_m, err.angle_rad,
-            vx, vy, vp, g_u, g_v, g_r, g_u_dot, g_v_dot, r_ref, s_surge, s_yaw,
-            int_u_new, int_r_new, tau_u_unsat, tau_r_unsat, tau_u, tau_r,
-            tau_u != tau_u_unsat, tau_r != tau_r_unsat, False,
-        )
-        return Command(tau_u, tau_r), status
+            s_yaw = math.nan
+        return r_ref, tau_r_unsat, clamp(tau_r_unsat, p.tau_r_max_nm), s_yaw, int_r_new
 
     def _fault_status(self, own, leader, geom) -> ControllerStatus:
         nan = math.nan

@@ -1,0 +1,110 @@
+"""The leader's telemetry as the autopilot receives it: GLOBAL_POSITION_INT (+ ATTITUDE
+yawspeed) from FOLL_SYSID, fed to a ``LeaderTracker`` under a lock (the MAVLink reader threads
+write, the loop reads).
+
+Real time: a message is fed at once, received at the process clock. Lockstep: received at its
+own stamp (time_boot_ms: a virtual leader fills it with sim time) and used only from the first
+tick after that stamp. Every lockstep autopilot sends SYSTEM_TIME after each tick's telemetry, a
+watermark ("all I stamped up to here is sent"); ``advance_to(t)`` waits (bounded) until the
+leader's watermark has reached the previous tick, then feeds exactly the messages stamped
+before t, in arrival order. Which messages a tick uses is then independent of thread timing,
+and a lockstep run is deterministic.
+
+An invalid message is counted in the vehicle's ``rejected_input``. FOLL_SYSID changes start a
+new tracker (the old vessel's fixes are forgotten); FS_LEAD_TMO_S changes the tracker's timeout.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections import Counter
+from typing import Callable
+
+from autopilot.control import VesselState
+from autopilot.geodesy import GeoOrigin
+from autopilot.leader_tracker import LeaderTracker
+from autopilot.param_store import ParamStore
+
+log = logging.getLogger("usv-autopilot")
+LEADER_MESSAGES = ("GLOBAL_POSITION_INT", "ATTITUDE", "SYSTEM_TIME")  # SYSTEM_TIME: the lockstep watermark
+LOCKSTEP_WAIT_S = 2.0  # wall: longest wait for the leader's watermark of the previous tick
+
+
+class LeaderInput:
+    def __init__(self, store: ParamStore, origin: GeoOrigin, lockstep: bool, clock: Callable[[], float],
+                 counters: Counter) -> None:
+        self._store = store
+        self._origin = origin
+        self._lockstep = lockstep
+        self._clock = clock  # real time: receive time (s)
+        self._counters = counters
+        self.lock = threading.RLock()
+        self._cv = threading.Condition(self.lock)
+        self.tracker = self._new_tracker()
+        self._pending: list = []  # lockstep: messages not yet due (stamped at or after the loop's time)
+        self._watermark_ns = -1  # lockstep: the leader's latest stamp seen
+        self._keeping_pace = True  # lockstep: wait for the watermark (False after a timeout, until it catches up)
+        self._prev_ns: int | None = None
+
+    def _new_tracker(self) -> LeaderTracker:
+        return LeaderTracker(self._origin, timeout_s=self._store.get("FS_LEAD_TMO_S"), max_extrapolation_s=0.5)
+
+    def accepts(self, msg) -> bool:
+        """Is this a leader message (from FOLL_SYSID, of a kind the tracker reads)?"""
+        return msg.get_srcSystem() == self._store.get("FOLL_SYSID") and msg.get_type() in LEADER_MESSAGES
+
+    def handle(self, msg) -> None:
+        with self.lock:
+            if self._lockstep:
+                if msg.get_type() != "SYSTEM_TIME":
+                    self._pending.append(msg)
+                self._watermark_ns = max(self._watermark_ns, msg.time_boot_ms * 1_000_000)
+                self._cv.notify_all()
+            elif msg.get_type() != "SYSTEM_TIME":
+                self._feed(msg, self._clock())
+
+    def _feed(self, msg, rx_s: float) -> None:
+        if msg.get_type() == "GLOBAL_POSITION_INT":
+            ok = self.tracker.on_global_position_int(rx_s, msg.lat, msg.lon, msg.vx, msg.vy, msg.hdg)
+        else:
+            ok = self.tracker.on_attitude(rx_s, msg.yawspeed)
+        if not ok:
+            self._counters["rejected_input"] += 1
+
+    def advance_to(self, now_ns: int, stop: threading.Event) -> None:
+        """Lockstep, at the start of the tick at sim time now_ns: wait for the leader's watermark
+        of the previous tick, then feed the messages stamped before now_ns."""
+        with self.lock:
+            if self._prev_ns is not None and self._keeping_pace:
+                end = time.monotonic() + LOCKSTEP_WAIT_S
+                while self._watermark_ns < self._prev_ns and not stop.is_set():
+                    left = end - time.monotonic()
+                    if left <= 0:
+                        self._keeping_pace = False
+                        log.info("lockstep: leader %d is not keeping pace; not waiting for it",
+                                 self._store.get("FOLL_SYSID"))
+                        break
+                    self._cv.wait(left)
+            elif self._prev_ns is not None and self._watermark_ns >= self._prev_ns:
+                self._keeping_pace = True
+            self._prev_ns = now_ns
+            due = [m for m in self._pending if m.time_boot_ms * 1_000_000 < now_ns]
+            if due:
+                self._pending = [m for m in self._pending if m.time_boot_ms * 1_000_000 >= now_ns]
+                for m in due:
+                    self._feed(m, m.time_boot_ms * 1e-3)
+
+    def snapshot(self, now_s: float) -> tuple[VesselState | None, float]:
+        """(leader estimate at now_s or None when stale, age of the last fix in s)."""
+        with self.lock:
+            return self.tracker.estimate(now_s), self.tracker.age_s(now_s)
+
+    def on_param_change(self, name: str) -> None:
+        with self.lock:
+            if name == "FS_LEAD_TMO_S":
+                self.tracker.timeout_s = self._store.get("FS_LEAD_TMO_S")
+            elif name == "FOLL_SYSID":  # a different vessel: forget the old one's fixes
+                self.tracker = self._new_tracker()
+                self._pending, self._watermark_ns, self._keeping_pace = [], -1, True

@@ -1,0 +1,113 @@
+"""The MAVLink link of one vessel: its endpoints, optional MAVLink 2 signing, one reader thread
+per endpoint, and the fan-out of every outgoing message to all endpoints.
+
+Reads:  every endpoint (GCS, peers): each decoded frame from another sysid -> ``on_message(msg)``
+Writes: ``send(msg)`` -> every endpoint (a send error is logged at debug level: a GCS port that
+        is not there yet must not stop the vessel)
+Counts: ``counters`` (shared with the vehicle, reported in SYS_STATUS): rejected_input (read
+        errors, BAD_DATA frames), unsigned_refused (signing on, unsigned frame of a kind that
+        changes state)
+
+Transport only: what a message means is the vehicle's and the roles' business.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MAVLINK20", "1")  # pymavlink picks the wire protocol from this at import: MAVLink 2
+
+import hashlib
+import logging
+import threading
+from collections import Counter
+from pathlib import Path
+from typing import Callable
+
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import common as mav
+
+log = logging.getLogger("usv-autopilot")
+
+# With signing on, these are refused unless signed; telemetry passes unsigned.
+UNSIGNED_REFUSED = {mav.MAVLINK_MSG_ID_PARAM_SET, mav.MAVLINK_MSG_ID_COMMAND_LONG, mav.MAVLINK_MSG_ID_COMMAND_INT,
+                    mav.MAVLINK_MSG_ID_SETUP_SIGNING}
+
+
+def load_signing_key(path) -> bytes:
+    """32-byte MAVLink 2 secret: 64 hex characters, 32 raw bytes, or a passphrase (SHA-256 of it,
+    as MAVProxy's `signing setup PASSPHRASE` does)."""
+    raw = Path(path).read_bytes()
+    text = raw.strip()
+    if len(text) == 64:
+        try:
+            return bytes.fromhex(text.decode())
+        except (ValueError, UnicodeDecodeError):
+            pass
+    if len(raw) == 32:
+        return raw
+    return hashlib.sha256(text).digest()
+
+
+class MavlinkLink:
+    def __init__(self, sysid: int, endpoints: list[str], counters: Counter,
+                 signing_key_file: str | Path | None = None) -> None:
+        self.sysid = sysid
+        self.endpoints = list(endpoints)
+        self.counters = counters
+        self.conns = [mavutil.mavlink_connection(ep, source_system=sysid, source_component=1, dialect="common")
+                      for ep in endpoints]
+        self._send_lock = threading.Lock()
+        self._stop = threading.Event()
+        self._readers: list[threading.Thread] = []
+        if signing_key_file is not None:
+            key = load_signing_key(signing_key_file)  # never logged
+            for c in self.conns:
+                c.setup_signing(key, sign_outgoing=True, allow_unsigned_callback=self._allow_unsigned)
+            log.info("MAVLink 2 signing on (key from %s)", signing_key_file)
+
+    def start(self, on_message: Callable[[object], None]) -> None:
+        self._readers = [threading.Thread(target=self._reader, args=(c, on_message), daemon=True) for c in self.conns]
+        for r in self._readers:
+            r.start()
+
+    def _reader(self, conn, on_message) -> None:
+        while not self._stop.is_set():
+            try:
+                msg = conn.recv_match(blocking=True, timeout=0.2)
+            except Exception as exc:  # noqa: BLE001 - socket errors, malformed frames
+                self.counters["rejected_input"] += 1
+                log.debug("mavlink read error: %s", exc)
+                continue
+            if msg is None or msg.get_type() == "BAD_DATA":
+                if msg is not None:
+                    self.counters["rejected_input"] += 1
+                continue
+            if msg.get_srcSystem() == self.sysid:
+                continue
+            on_message(msg)
+
+    def _allow_unsigned(self, mav_obj, msg_id: int) -> bool:
+        """With signing on, unsigned telemetry passes; unsigned PARAM_SET, COMMAND_* and
+        SETUP_SIGNING are refused and counted."""
+        if msg_id in UNSIGNED_REFUSED:
+            self.counters["unsigned_refused"] += 1
+            return False
+        return True
+
+    def send(self, msg) -> None:
+        with self._send_lock:
+            for c in self.conns:
+                try:
+                    c.mav.send(msg)
+                except OSError as exc:  # a GCS port that is not there yet: keep flying
+                    log.debug("mavlink send failed: %s", exc)
+
+    def close(self) -> None:
+        """Stop the readers (each wakes within 0.2 s) and close the endpoints."""
+        self._stop.set()
+        for r in self._readers:
+            if r.is_alive():
+                r.join(timeout=1.0)
+        for c in self.conns:
+            c.close()

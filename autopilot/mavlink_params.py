@@ -1,0 +1,85 @@
+"""The MAVLink PARAM protocol of one vessel over the one parameter table (param_store.py).
+
+PARAM_REQUEST_LIST / PARAM_REQUEST_READ answered with PARAM_VALUE; every PARAM_SET echoed with
+the current value (refused ones with a STATUSTEXT saying why, and counted in rejected_param);
+integers C_CAST (advertised) or BYTEWISE (detected from the value and echoed the same way).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from typing import Callable
+
+from pymavlink.dialects.v20 import common as mav
+
+from autopilot.control.params import ParamError
+from autopilot.param_store import ALL_PARAMS, ParamEncoding, ParamStore, decode, encode, mav_type
+
+
+class ParamProtocol:
+    def __init__(self, store: ParamStore, enc, send: Callable[[object], None], statustext: Callable[..., None],
+                 counters: Counter, encoding: ParamEncoding,
+                 on_param_change: Callable[[str], None] | None = None) -> None:
+        self.store = store
+        self.enc = enc
+        self.send = send
+        self.statustext = statustext
+        self.counters = counters
+        self.encoding = encoding
+        self.on_param_change = on_param_change
+
+    def request_list(self) -> None:
+        for i in range(len(ALL_PARAMS)):
+            self._param_value(i)
+
+    def request_read(self, msg) -> None:
+        if msg.param_index >= 0:
+            if msg.param_index < len(ALL_PARAMS):
+                self._param_value(msg.param_index)
+        else:
+            self._read_by_name(_pid(msg.param_id))
+
+    def param_set(self, msg) -> None:
+        self._param_set(_pid(msg.param_id), msg.param_value, msg.param_type)
+
+    def _param_value(self, index: int, encoding: ParamEncoding | None = None) -> None:
+        spec = ALL_PARAMS[index]
+        value = encode(spec, self.store.get(spec.name), encoding or self.encoding)
+        self.send(self.enc.param_value_encode(spec.name.encode(), value, mav_type(spec), len(ALL_PARAMS), index))
+
+    def _read_by_name(self, name: str) -> None:
+        try:
+            self._param_value(self.store.index_of(name))
+        except ParamError:
+            self.counters["rejected_param"] += 1
+            self.statustext(f"PARAM {name}: unknown", mav.MAV_SEVERITY_WARNING)
+
+    def _param_set(self, name: str, value: float, ptype: int) -> None:
+        try:
+            spec = self.store.spec(name)
+        except ParamError:
+            self.counters["rejected_param"] += 1
+            self.statustext(f"PARAM_SET {name}: unknown parameter", mav.MAV_SEVERITY_WARNING)
+            return
+        enc = self.encoding
+        if ptype != mav.MAV_PARAM_TYPE_REAL32 and math.isfinite(value) and value != 0.0 and abs(value) < 1.2e-38:
+            # A denormal float in an integer PARAM_SET is an integer's bytes: a BYTEWISE client
+            # (MAVSDK, QGC on PX4). Decode and echo in its encoding; integral values are C_CAST.
+            enc = ParamEncoding.BYTEWISE
+        try:
+            self.store.set(spec.name, decode(spec, value, ptype, enc))
+            changed = True
+        except ParamError as exc:
+            self.counters["rejected_param"] += 1
+            self.statustext(f"PARAM_SET refused: {exc}"[:50], mav.MAV_SEVERITY_WARNING)
+            changed = False
+        self._param_value(self.store.index_of(spec.name), enc)  # always echo the current value
+        if changed and self.on_param_change:
+            self.on_param_change(spec.name)
+
+
+def _pid(raw) -> str:
+    if isinstance(raw, bytes):
+        raw = raw.decode(errors="replace")
+    return raw.split("\x00", 1)[0].strip()

@@ -1,0 +1,59 @@
+"""The vessel's own state as the autopilot receives it (usv/<id>/state, from the plant or the
+boat's drivers): decoded, checked, the latest kept with its receive time.
+
+A payload that does not parse is counted in ``rejected``; one with the wrong schema version or
+vessel id, or a non-finite pose or velocity, is counted there and in the vehicle's
+``rejected_input`` (SYS_STATUS). ``event`` is set on every accepted state (the lockstep pacer
+waits on it). Written from the zenoh thread, read by the loop.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections import Counter
+from typing import Callable
+
+from autopilot.control import VesselState
+from autopilot.msgs import SCHEMA_VERSION
+from autopilot.msgs import VesselState as VesselStateMsg
+
+
+class OwnStateInput:
+    def __init__(self, sysid: int, clock: Callable[[], float], counters: Counter) -> None:
+        self.sysid = sysid
+        self._clock = clock
+        self._counters = counters
+        self._lock = threading.Lock()
+        self.msg: VesselStateMsg | None = None
+        self.rx_s = -math.inf  # clock() when msg arrived
+        self.rejected = 0
+        self.event = threading.Event()
+
+    def on_payload(self, payload: bytes) -> None:
+        try:
+            m = VesselStateMsg.FromString(payload)
+        except Exception:  # noqa: BLE001 - any decode error is a bad payload
+            self.rejected += 1
+            return
+        vals = (m.x_n_m, m.y_e_m, m.psi_rad, m.u_ms, m.v_ms, m.r_rads)
+        if m.schema_version != SCHEMA_VERSION or m.vessel_id != self.sysid or not all(map(math.isfinite, vals)):
+            self.rejected += 1
+            self._counters["rejected_input"] += 1
+            return
+        with self._lock:
+            self.msg = m
+            self.rx_s = self._clock()
+        self.event.set()
+
+    def latest(self) -> tuple[VesselStateMsg | None, float]:
+        """(last accepted message or None, its receive time)."""
+        with self._lock:
+            return self.msg, self.rx_s
+
+
+def as_vessel_state(m: VesselStateMsg | None) -> VesselState | None:
+    """The controller's view of a VesselState message (None stays None)."""
+    if m is None:
+        return None
+    return VesselState(m.x_n_m, m.y_e_m, m.psi_rad, m.u_ms, m.v_ms, m.r_rads)

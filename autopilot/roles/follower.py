@@ -1,0 +1,86 @@
+"""Follower: keeps its slot (FORM_DIST_M, FORM_ANG_DEG) on FOLL_SYSID's telemetry.
+
+Modes: MANUAL -> no control; HOLD (or no own state) -> station keeping; FOLLOW -> the leader
+estimate. Before the first leader estimate since start: zero command (STOP) and an INFO
+"waiting for leader", no failsafe (nothing was lost). Leader older than FS_LEAD_TMO_S -> failsafe FS_LEAD_ACT (STATUSTEXT CRITICAL once):
+hold, stop, or continue on the last leader motion for FS_GRACE_S then hold; the formation
+resumes by itself when fixes come back ("leader back").
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+
+from autopilot.control import Geometry, VesselState
+from autopilot.leader_input import LeaderInput
+from autopilot.mavlink_vehicle import MavlinkVehicle, Mode
+from autopilot.msgs import CommandMode
+from autopilot.param_store import LeaderLostAction, ParamStore
+
+from .base import NO_SLOT, HoldPoint, Plan
+
+log = logging.getLogger("usv-autopilot")
+
+
+class FollowerRole:
+    liveliness = "autopilot"
+    commands = True
+    tracks_leader = True
+
+    def __init__(self, store: ParamStore, vehicle: MavlinkVehicle, leader: LeaderInput) -> None:
+        self._store = store
+        self._vehicle = vehicle
+        self._leader = leader
+        self.hold = HoldPoint()
+        self.failsafe = False
+        self._failsafe_since_s: float | None = None
+        self._last_leader: VesselState | None = None
+        self._waiting = True  # no leader estimate yet since start
+        self._announced_waiting = False
+
+    def plan(self, now_s: float, own: VesselState | None, leader: VesselState | None) -> Plan:
+        geom = Geometry(self._store.get("FORM_DIST_M"), math.radians(self._store.get("FORM_ANG_DEG")))
+        mode = self._vehicle.mode
+        if mode is Mode.MANUAL:
+            return Plan(None, geom, CommandMode.COMMAND_MODE_MANUAL)
+        if mode is Mode.HOLD or own is None:
+            return self._hold(own)
+        if leader is None and self._waiting:
+            if not self._announced_waiting:
+                self._announced_waiting = True
+                self._vehicle.statustext(f"waiting for leader (sysid {self._store.get('FOLL_SYSID')})")
+            return Plan(None, geom, CommandMode.COMMAND_MODE_STOP)
+        if leader is not None:
+            if self._waiting:
+                self._waiting = False
+                self._vehicle.statustext("leader heard: formation started")
+                log.info("leader heard")
+            if self.failsafe:
+                self.failsafe = False
+                self.hold.clear()
+                self._vehicle.statustext("leader back: formation resumed")
+                log.info("leader back")
+            self._last_leader = leader
+            return Plan(leader, geom, CommandMode.COMMAND_MODE_FORMATION)
+        return self._leader_lost(now_s, own, geom)
+
+    def _leader_lost(self, now_s: float, own: VesselState, geom: Geometry) -> Plan:
+        act = LeaderLostAction(self._store.get("FS_LEAD_ACT"))
+        tracker = self._leader.tracker
+        if not self.failsafe:
+            self.failsafe = True
+            self._failsafe_since_s = now_s
+            self._vehicle.statustext(f"FAILSAFE leader lost: {act.name}", 2)
+            log.warning("leader lost (age %.2f s): %s", tracker.age_s(now_s), act.name)
+        if act is LeaderLostAction.STOP:
+            return Plan(None, geom, CommandMode.COMMAND_MODE_STOP)
+        if act is LeaderLostAction.CONTINUE and self._last_leader is not None \
+                and now_s - self._failsafe_since_s <= self._store.get("FS_GRACE_S"):
+            r_then = tracker.yaw_rate(tracker.fix.rx_time_s)
+            target = tracker.estimate(now_s, timeout_s=math.inf, max_extrapolation_s=math.inf, r_rads=r_then)
+            return Plan(target, geom, CommandMode.COMMAND_MODE_FORMATION)
+        return self._hold(own)
+
+    def _hold(self, own: VesselState | None) -> Plan:
+        return Plan(self.hold.target(own, self._store.get("CP_OFFSET_M")), NO_SLOT, CommandMode.COMMAND_MODE_HOLD)

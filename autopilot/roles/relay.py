@@ -1,0 +1,23 @@
+"""Virtual leader: relays a kinematic vessel of the plant (usv/<id>/state) as a MAVLink vehicle.
+
+It broadcasts the relayed position (GLOBAL_POSITION_INT, ATTITUDE) for the followers and the GCS,
+records what it relayed with the loop timing, and commands nothing: the plant moves it along
+the scenario's path.
+"""
+
+from __future__ import annotations
+
+from autopilot.control import VesselState
+from autopilot.msgs import CommandMode
+
+from .base import NO_SLOT, Plan
+
+
+class RelayRole:
+    liveliness = "virtual-leader"  # not an "autopilot": the lockstep plant does not wait for it
+    commands = False
+    tracks_leader = False
+    failsafe = False
+
+    def plan(self, now_s: float, own: VesselState | None, leader: VesselState | None) -> Plan:
+        return Plan(None, NO_SLOT, CommandMode.COMMAND_MODE_MANUAL)
