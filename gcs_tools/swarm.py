@@ -157,7 +157,7 @@ def summary_table(log_dir: Path, scenario: str) -> tuple[str, dict, bool]:
     return "\n".join(rows), m, ok_all
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="usv-swarm", description=__doc__.split("\n\n")[0])
     ap.add_argument("--scenario", default="paper-line")
     ap.add_argument("-n", "--followers", type=int, default=None, help="number of followers (default: the scenario's)")
@@ -168,19 +168,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--gcs-port", type=int, default=14550)
     ap.add_argument("--zenoh-port", type=int, default=7447)
     ap.add_argument("--peer-base-port", type=int, default=14600, help="follower i listens for the leader on base + sysid")
-    a = ap.parse_args(argv)
-    from sitl_plant.scenario import ScenarioError, build, dump_toml
+    return ap
 
-    log_dir = Path(a.log_dir or Path("logs") / datetime.now().strftime("%Y%m%d-%H%M%S")).resolve()
-    log_dir.mkdir(parents=True, exist_ok=True)
-    try:
-        doc = formation_doc(a.scenario, a.followers)
-        scn = build(copy.deepcopy(doc))
-    except (ScenarioError, ValueError) as exc:
-        print(f"usv-swarm: error: {exc}", file=sys.stderr)
-        return 2
-    (log_dir / "scenario.toml").write_text(dump_toml(doc))
-    pacing = "lockstep" if a.lockstep else "realtime"
+
+def write_configs(a, log_dir: Path, scn, pacing: str) -> list[int]:
+    """One vessel file per process: the relay of the plant's kinematic leader (sending to the GCS
+    and to every follower's peer port) and one per follower; returns the follower ids."""
     scale = 1.0 if a.lockstep else float(a.speedup)  # the autopilots keep sim-time rates and ages
     origin = (scn.plant["origin_lat_deg"], scn.plant["origin_lon_deg"])
     ids = [f.vessel_id for f in scn.followers]
@@ -194,21 +187,16 @@ def main(argv: list[str] | None = None) -> int:
             f.vessel_id, "follower", [gcs, f"udpin:127.0.0.1:{peer[f.vessel_id]}"], a.zenoh_port, pacing, log_dir,
             origin, {"FOLL_SYSID": scn.leader_id, "FORM_DIST_M": f.geometry.dist_m,
                      "FORM_ANG_DEG": math.degrees(f.geometry.angle_rad)}, scale))
+    return ids
 
-    sw = Swarm(a)
-    stop_flag = {"sig": None}
 
-    def on_signal(signum, frame):
-        stop_flag["sig"] = signum
-
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
+def run_swarm(a, sw: Swarm, log_dir: Path, scn, ids: list[int], pacing: str, stop_flag: dict) -> int:
+    """Start the plant, the leader's relay and the followers; wait for the end; 0, or 1 if one died."""
     plant_argv = [_cmd("usv-plant"), "--scenario", str(log_dir / "scenario.toml"), "--zenoh",
                   f"tcp/127.0.0.1:{a.zenoh_port}", "--pacing", pacing, "--speedup", str(a.speedup), "--mcap",
                   str(log_dir / "plant.mcap"), "--wait-autopilots", str(len(ids)), "--wait-timeout", "60"]
     if a.duration:
         plant_argv += ["--duration", str(a.duration)]
-    rc = 0
     try:
         plant = sw.start("plant", plant_argv, log_dir / "plant.log")
         for vid in [scn.leader_id] + ids:
@@ -225,17 +213,44 @@ def main(argv: list[str] | None = None) -> int:
             if dead:
                 for name, code, lg in dead:
                     print(f"usv-swarm: {name} died (exit {code}); last output:\n{tail(lg)}", file=sys.stderr)
-                rc = 1
-                break
+                return 1
             if plant.poll() == 0:  # --duration reached
-                break
+                return 0
             time.sleep(0.1)
     except RuntimeError as exc:
         print(f"usv-swarm: {exc}", file=sys.stderr)
         for name, p, lg in sw.procs:
             if p.poll() is not None:
                 print(f"  {name} output:\n{tail(lg)}", file=sys.stderr)
-        rc = 1
+        return 1
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    a = build_parser().parse_args(argv)
+    from sitl_plant.scenario import ScenarioError, build, dump_toml
+
+    log_dir = Path(a.log_dir or Path("logs") / datetime.now().strftime("%Y%m%d-%H%M%S")).resolve()
+    log_dir.mkdir(parents=True, exist_ok=True)
+    try:
+        doc = formation_doc(a.scenario, a.followers)
+        scn = build(copy.deepcopy(doc))
+    except (ScenarioError, ValueError) as exc:
+        print(f"usv-swarm: error: {exc}", file=sys.stderr)
+        return 2
+    (log_dir / "scenario.toml").write_text(dump_toml(doc))
+    pacing = "lockstep" if a.lockstep else "realtime"
+    ids = write_configs(a, log_dir, scn, pacing)
+    sw = Swarm(a)
+    stop_flag = {"sig": None}
+
+    def on_signal(signum, frame):
+        stop_flag["sig"] = signum
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    try:
+        rc = run_swarm(a, sw, log_dir, scn, ids, pacing, stop_flag)
     finally:
         sw.stop_all()
     bad = [(n, p.returncode) for n, p, _ in sw.procs if p.returncode not in (0, None)]
