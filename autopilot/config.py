@@ -1,15 +1,21 @@
 """Autopilot process configuration: one TOML file per vessel, flags override it.
 
-    [vehicle]   sysid, role (follower | virtual-leader), arm_on_start, initial mode
+    [vehicle]   sysid, role (follower | leader | virtual-leader), arm_on_start (default false)
     [mavlink]   endpoints (pymavlink strings, several), signing_key_file
     [zenoh]     endpoint the process connects to (the plant or the boat's drivers)
     [loop]      rate_hz, pacing (realtime | lockstep), time_scale (SITL speed-up; 1 on a boat)
-    [paths]     log_dir (MCAP), param_file (persistent parameters)
+    [paths]     log_dir (MCAP), param_file (persistent parameters), mission_file (the leader's
+                mission; default mission-<sysid>.json next to param_file)
+    [state]     fix_type of the state source (GPS_RAW_INT): 2d | 3d | dgps | rtk_float | rtk_fixed
     [geodesy]   origin_lat_deg, origin_lon_deg (must match the plant's / the boat's local frame)
     [params]    initial parameter values by name (FORM_DIST_M = 5.0 ...); the param file wins
     [leader]    waypoints = [[x_n_m, y_e_m], ...] for the leader role's LEAD_PATH = waypoints
 
 ``validate`` returns every problem at once, one message per field (``--check-config``).
+
+arm_on_start defaults to false: a process that (re)starts, e.g. under systemd on a boat, must not
+start driving by itself. With true (the SITL swarm) the vessel arms at the first tick at which
+the pre-arm checks pass (prearm.py), never before.
 """
 
 from __future__ import annotations
@@ -35,6 +41,20 @@ class Pacing(enum.Enum):
     LOCKSTEP = "lockstep"
 
 
+class FixType(enum.Enum):
+    """What the state source's position is, as GPS_RAW_INT.fix_type (GPS_FIX_TYPE)."""
+
+    FIX_2D = "2d"
+    FIX_3D = "3d"
+    DGPS = "dgps"
+    RTK_FLOAT = "rtk_float"
+    RTK_FIXED = "rtk_fixed"
+
+    @property
+    def mavlink(self) -> int:
+        return {"2d": 2, "3d": 3, "dgps": 4, "rtk_float": 5, "rtk_fixed": 6}[self.value]
+
+
 class ConfigError(ValueError):
     def __init__(self, problems: list[str]):
         super().__init__("; ".join(problems))
@@ -53,8 +73,10 @@ class AutopilotConfig:
     param_file: Path | None
     origin_lat_deg: float
     origin_lon_deg: float
-    arm_on_start: bool = True
+    arm_on_start: bool = False
     time_scale: float = 1.0
+    mission_file: Path | None = None
+    fix_type: FixType = FixType.FIX_3D
     signing_key_file: Path | None = None
     params: dict[str, Any] = field(default_factory=dict)
     waypoints: list[tuple[float, float]] = field(default_factory=list)
@@ -66,7 +88,8 @@ _KNOWN = {
     "mavlink": {"endpoints", "signing_key_file"},
     "zenoh": {"endpoint"},
     "loop": {"rate_hz", "pacing", "time_scale"},
-    "paths": {"log_dir", "param_file"},
+    "paths": {"log_dir", "param_file", "mission_file"},
+    "state": {"fix_type"},
     "geodesy": {"origin_lat_deg", "origin_lon_deg"},
     "params": None,  # any parameter name, checked against the table
     "leader": {"waypoints"},
@@ -175,7 +198,7 @@ def validate(doc: dict, source: str = "", base: Path = Path(".")) -> AutopilotCo
     if sysid is not None and not 1 <= sysid <= 254:
         f.problems.append(f"vehicle.sysid: {sysid} outside 1..254")
     role = f.enum("vehicle", "role", Role, Role.FOLLOWER)
-    arm = f.get("vehicle", "arm_on_start", "bool", True, required=False)
+    arm = f.get("vehicle", "arm_on_start", "bool", False, required=False)
     endpoints = f.get("mavlink", "endpoints", "list", [])
     key_file = f.get("mavlink", "signing_key_file", "str", "", required=False)
     zen = f.get("zenoh", "endpoint", "str", "")
@@ -187,6 +210,11 @@ def validate(doc: dict, source: str = "", base: Path = Path(".")) -> AutopilotCo
     pacing = f.enum("loop", "pacing", Pacing, Pacing.REALTIME)
     log_dir = f.get("paths", "log_dir", "str", "logs")
     param_file = f.get("paths", "param_file", "str", "", required=False)
+    mission_file = f.get("paths", "mission_file", "str", "", required=False)
+    fix = f.get("state", "fix_type", "str", FixType.FIX_3D.value, required=False)
+    if fix not in {x.value for x in FixType}:
+        f.problems.append(f"state.fix_type: {fix!r} is not one of {', '.join(x.value for x in FixType)}")
+        fix = FixType.FIX_3D.value
     lat = f.get("geodesy", "origin_lat_deg", "num", 0.0)
     lon = f.get("geodesy", "origin_lon_deg", "num", 0.0)
     f.in_range("geodesy.origin_lat_deg", lat, -89, 89)
@@ -200,9 +228,11 @@ def validate(doc: dict, source: str = "", base: Path = Path(".")) -> AutopilotCo
     def path_of(s):
         return None if not s else (Path(s) if Path(s).is_absolute() else base / s)
 
+    pf = path_of(param_file)
+    mf = path_of(mission_file) or (pf.with_name(f"mission-{sysid}.json") if pf is not None else None)
     return AutopilotConfig(
         sysid=sysid, role=role, endpoints=list(endpoints), zenoh_endpoint=zen, rate_hz=float(rate), pacing=pacing,
-        log_dir=path_of(log_dir), param_file=path_of(param_file), origin_lat_deg=float(lat),
+        log_dir=path_of(log_dir), param_file=pf, mission_file=mf, fix_type=FixType(fix), origin_lat_deg=float(lat),
         origin_lon_deg=float(lon), arm_on_start=arm, time_scale=float(scale), signing_key_file=path_of(key_file),
         params={k.upper(): v for k, v in params.items()}, waypoints=[(float(a), float(b)) for a, b in wps],
         source=source,

@@ -6,7 +6,8 @@ Writes: ``send(msg)`` -> every endpoint (a send error is logged at debug level: 
         is not there yet must not stop the vessel)
 Counts: ``counters`` (shared with the vehicle, reported in SYS_STATUS): rejected_input (read
         errors, BAD_DATA frames), unsigned_refused (signing on, unsigned frame of a kind that
-        changes state)
+        changes state: PARAM_SET, COMMAND_*, SET_MODE, MISSION uploads / clear / set-current,
+        SETUP_SIGNING)
 
 Transport only: what a message means is the vehicle's and the roles' business.
 """
@@ -31,7 +32,9 @@ log = logging.getLogger("usv-autopilot")
 
 # With signing on, these are refused unless signed; telemetry passes unsigned.
 UNSIGNED_REFUSED = {mav.MAVLINK_MSG_ID_PARAM_SET, mav.MAVLINK_MSG_ID_COMMAND_LONG, mav.MAVLINK_MSG_ID_COMMAND_INT,
-                    mav.MAVLINK_MSG_ID_SETUP_SIGNING}
+                    mav.MAVLINK_MSG_ID_SETUP_SIGNING, mav.MAVLINK_MSG_ID_SET_MODE, mav.MAVLINK_MSG_ID_MISSION_COUNT,
+                    mav.MAVLINK_MSG_ID_MISSION_ITEM, mav.MAVLINK_MSG_ID_MISSION_ITEM_INT,
+                    mav.MAVLINK_MSG_ID_MISSION_CLEAR_ALL, mav.MAVLINK_MSG_ID_MISSION_SET_CURRENT}
 
 
 def load_signing_key(path) -> bytes:

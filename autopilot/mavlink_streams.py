@@ -4,6 +4,19 @@
 ``due(now_s)`` yields the stream ids whose interval has passed; ``emit(msg_id, t)`` encodes one
 (False when it cannot be sent now, e.g. no position yet). Transport-free: every message goes
 through ``send``.
+
+SYS_STATUS sensor bits say only what is true (MAV_SYS_STATUS_SENSOR; present / enabled / healthy):
+  GPS    present, enabled; healthy while the own state is fresh and has a position fix
+  AHRS   (heading from the state source) present, enabled; healthy while the own state is fresh
+  MOTOR_OUTPUTS, XY_POSITION_CONTROL, YAW_POSITION   present when the role commands the hull,
+         enabled while armed, healthy (no error is detectable from here)
+  LOGGING  present, enabled; healthy while the MCAP recorder is open
+  BATTERY  present and enabled with a battery source; healthy above BATT_LOW_PCT
+  PREARM_CHECK  present, enabled; healthy when the pre-arm checks pass (MAVSDK: is_armable)
+  GEOFENCE  not present; its health bit is set ("no error": there is no fence to breach; a clear
+         bit reads as a breach to MAVProxy's fence module)
+GPS_RAW_INT fix_type is the state source's (config state.fix_type: the SITL plant is RTK-grade
+truth) while the own state is fresh, NO_FIX when it is stale, NO_GPS before the first one.
 """
 
 from __future__ import annotations
@@ -15,8 +28,10 @@ from typing import Callable
 
 from pymavlink.dialects.v20 import common as mav
 
-from autopilot import __version__
 from autopilot.param_store import ParamEncoding
+from autopilot.telemetry_encode import ENCODERS, autopilot_version
+
+__all__ = ["DEFAULT_INTERVALS_S", "Streams", "Telemetry"]
 
 
 @dataclass
@@ -35,6 +50,13 @@ class Telemetry:
     dist_err_m: float = math.nan
     angle_err_rad: float = math.nan
     failsafe: bool = False
+    fix_type: int = mav.GPS_FIX_TYPE_NO_GPS  # GPS_RAW_INT fix of the own state now
+    commands: bool = False  # the role drives the hull (motor outputs present)
+    armed: bool = False
+    throttle_pct: float = 0.0  # |tau_u| / TAU_U_MAX_N
+    logging_ok: bool = True
+    prearm_ok: bool = False
+    battery: object | None = None  # battery.BatteryReading
 
 
 DEFAULT_INTERVALS_S = {
@@ -42,7 +64,11 @@ DEFAULT_INTERVALS_S = {
     mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 0.1,
     mav.MAVLINK_MSG_ID_ATTITUDE: 0.1,
     mav.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: 0.2,
-    mav.MAVLINK_MSG_ID_HOME_POSITION: 5.0,
+    mav.MAVLINK_MSG_ID_HOME_POSITION: 5.0,  # QGC re-requests all streams when it misses it for 10 s
+    mav.MAVLINK_MSG_ID_GPS_RAW_INT: 0.2,
+    mav.MAVLINK_MSG_ID_VFR_HUD: 0.25,
+    mav.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 1.0,
+    mav.MAVLINK_MSG_ID_BATTERY_STATUS: 1.0,  # (sent only with a battery source)
 }
 
 # A stream is due when its interval has passed, to within this (the loop's times are sums of floats:
@@ -58,6 +84,7 @@ class Streams:
         self.send = send
         self.counters = counters
         self.encoding = encoding  # advertised in AUTOPILOT_VERSION
+        self.missions = False  # advertises MISSION_INT (the leader's mission protocol)
         self.intervals_s = dict(DEFAULT_INTERVALS_S)
         self._last_sent: dict[int, float] = {}
         self.home: tuple[float, float] | None = None
@@ -71,6 +98,9 @@ class Streams:
                 self._last_sent[msg_id] = now_s
                 yield msg_id
 
+    def knows(self, msg_id: int) -> bool:
+        return msg_id in DEFAULT_INTERVALS_S or msg_id == mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION
+
     def set_interval(self, msg_id: int, interval_us: float) -> bool:
         """MAV_CMD_SET_MESSAGE_INTERVAL: 0 = default, < 0 = off; False for a message we do not stream."""
         if msg_id not in DEFAULT_INTERVALS_S:
@@ -80,45 +110,13 @@ class Streams:
         return True
 
     def emit(self, msg_id: int, t: Telemetry) -> bool:
-        e = self.enc
-        if msg_id == mav.MAVLINK_MSG_ID_SYS_STATUS:
-            c = self.counters
-            self.send(e.sys_status_encode(0, 0, 0, 0, 0, -1, -1, min(c["dropped_wrong_target"], 65535), 0,
-                                          min(c["rejected_param"], 65535), min(c["rejected_input"], 65535), 0, 0))
-        elif msg_id == mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
-            if t.lat_deg is None or not (-90 <= t.lat_deg <= 90 and -180 <= t.lon_deg <= 180):
-                return False
-            c, s = math.cos(t.psi_rad), math.sin(t.psi_rad)
-            vn, ve = t.u_ms * c - t.v_ms * s, t.u_ms * s + t.v_ms * c
-            hdg = int(round(math.degrees(t.psi_rad) % 360.0 * 100)) % 36000
-            self.send(e.global_position_int_encode(t.time_boot_ms & 0xFFFFFFFF, int(round(t.lat_deg * 1e7)),
-                                                   int(round(t.lon_deg * 1e7)), 0, 0, _i16(vn * 100), _i16(ve * 100),
-                                                   0, hdg))
-        elif msg_id == mav.MAVLINK_MSG_ID_ATTITUDE:
-            if t.lat_deg is None:  # no own state yet: no attitude to report
-                return False
-            self.send(e.attitude_encode(t.time_boot_ms & 0xFFFFFFFF, 0.0, 0.0, t.psi_rad, 0.0, 0.0, t.r_rads))
-        elif msg_id == mav.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT:
-            if math.isfinite(t.dist_err_m):
-                self.send(e.named_value_float_encode(t.time_boot_ms & 0xFFFFFFFF, b"FORM_DERR", t.dist_err_m))
-                self.send(e.named_value_float_encode(t.time_boot_ms & 0xFFFFFFFF, b"FORM_AERR", t.angle_err_rad))
-        elif msg_id == mav.MAVLINK_MSG_ID_HOME_POSITION:
-            if self.home is None:
-                return False
-            self.send(e.home_position_encode(int(self.home[0] * 1e7), int(self.home[1] * 1e7), 0, 0.0, 0.0, 0.0,
-                                             [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0))
-        elif msg_id == mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
-            caps = (mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
-                    | mav.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
-                    | (mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST if self.encoding is ParamEncoding.C_CAST
-                       else mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE))
-            major, minor, patch = (int(x) for x in __version__.split(".")[:3])
-            sw = (major << 24) | (minor << 16) | (patch << 8) | 0xFF
-            self.send(e.autopilot_version_encode(caps, sw, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, self.sysid))
-        else:
+        if msg_id == mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            self.send(autopilot_version(self.enc, self.sysid, self.encoding, self.missions))
+            return True
+        encoder = ENCODERS.get(msg_id)
+        if encoder is None:
             return False
-        return True
-
-
-def _i16(x: float) -> int:
-    return int(max(-32768, min(32767, round(x))))
+        msgs = encoder(self.enc, t, self)
+        for m in msgs:
+            self.send(m)
+        return bool(msgs)

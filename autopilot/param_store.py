@@ -51,6 +51,23 @@ class LeaderLostAction(enum.IntEnum):
     CONTINUE = 2  # follow the last leader motion for FS_GRACE_S, then HOLD
 
 
+class BatteryMonitor(enum.IntEnum):
+    """Where BATTERY_STATUS comes from (battery.py). The numbers follow ArduPilot's BATT_MONITOR
+    where the meaning matches (0 none; 4 a monitor of voltage and current, which GCSs show as
+    %/V/A)."""
+
+    NONE = 0  # no battery reported (onboard, until the boat's driver publishes one)
+    SIM = 4  # the SITL model of battery.py, voltage and current
+
+
+# ARMING_CHECK bits (ArduPilot's numbering where the meaning matches, so MAVProxy reads them right)
+ARMING_CHECK_ALL = 1
+ARMING_CHECK_POSITION = 1 << 3  # ArduPilot "GPS": fresh own state with a position fix
+ARMING_CHECK_PARAMS = 1 << 5  # ArduPilot "Parameters": a consistent parameter set
+ARMING_CHECK_BATTERY = 1 << 8  # ArduPilot "Battery": above BATT_LOW_PCT
+ARMING_CHECK_LEADER = 1 << 16  # ours: a follower has a fresh leader fix
+
+
 def _f(name, default, unit, lo, hi, description):
     return ParamSpec(name, float, default, unit, lo, hi, description)
 
@@ -70,6 +87,18 @@ VEHICLE_PARAM_TABLE: tuple[ParamSpec, ...] = (
     _f("LEAD_HDG_DEG", 90.0, "deg", -360.0, 360.0, "leader role: initial course of the path (from north, clockwise)"),
     _f("LEAD_RADIUS_M", 30.0, "m", 5.0, 10000.0, "leader role: circle radius / turn radius between waypoints"),
     ParamSpec("LEAD_TURN", int, 1, "", -1, 1, "leader role: circle direction, +1 starboard (clockwise), -1 port"),
+    ParamSpec("ARMING_CHECK", int, ARMING_CHECK_ALL, "", 0, (1 << 17) - 1,
+              "pre-arm checks: 1 all, 0 none, else the sum of 8 own position, 32 parameters, 256 battery, "
+              "65536 leader fix"),
+    ParamSpec("BATT_MONITOR", BatteryMonitor, BatteryMonitor.NONE, "", 0, 4,
+              "battery source: 0 none, 4 the SITL model (battery.py)"),
+    _f("BATT_CAP_KWH", 1000.0, "kWh", 0.1, 1e5, "SITL battery: usable energy when full"),
+    _f("BATT_V_FULL", 806.4, "V", 1.0, 2000.0, "SITL battery: open-circuit voltage when full"),
+    _f("BATT_V_EMPTY", 576.0, "V", 1.0, 2000.0, "SITL battery: open-circuit voltage when empty"),
+    _f("BATT_R_OHM", 0.05, "Ohm", 0.0, 10.0, "SITL battery: internal resistance (voltage sag I R)"),
+    _f("BATT_HOTEL_KW", 5.0, "kW", 0.0, 1000.0, "SITL battery: constant load of the electronics and pumps"),
+    _f("BATT_PROP_EFF", 0.6, "", 0.05, 1.0, "SITL battery: propulsion efficiency, shaft power / electrical power"),
+    _f("BATT_LOW_PCT", 20.0, "%", 0.0, 100.0, "battery below this: low (warning, arming refused)"),
 )
 
 ALL_PARAMS: tuple[ParamSpec, ...] = PARAM_TABLE + VEHICLE_PARAM_TABLE
@@ -191,6 +220,9 @@ class ParamStore:
 
     def _validate_whole(self, values: dict[str, Any]) -> None:
         ControllerParams(**{p.key: values[p.name] for p in PARAM_TABLE})
+        if values["BATT_V_EMPTY"] >= values["BATT_V_FULL"]:
+            raise ParamError(f"BATT_V_EMPTY {values['BATT_V_EMPTY']:g} V must be below BATT_V_FULL "
+                             f"{values['BATT_V_FULL']:g} V")
 
     def controller_params(self) -> ControllerParams:
         return ControllerParams(**{p.key: self.values[p.name] for p in PARAM_TABLE})

@@ -8,13 +8,15 @@ Writes:
   zenoh usv/<sysid>/cmd              ActuatorCommand (roles that command: follower, leader)
   zenoh usv/<sysid>/status           ControllerStatus with loop timing (same roles)
   zenoh liveliness usv/<sysid>/alive/autopilot (or .../virtual-leader for the relay)
-  MAVLink HEARTBEAT, SYS_STATUS, GLOBAL_POSITION_INT, ATTITUDE, HOME_POSITION, NAMED_VALUE_FLOAT
+  MAVLink HEARTBEAT, SYS_STATUS, GLOBAL_POSITION_INT, GPS_RAW_INT, ATTITUDE, VFR_HUD, BATTERY_STATUS,
+         EXTENDED_SYS_STATE, HOME_POSITION, NAMED_VALUE_FLOAT, MISSION_CURRENT (leader)
   MCAP   <log_dir>/autopilot-<sysid>.mcap: one message per loop per channel
 
 Parts: the role (roles/: what to track, in which mode), the pacer (pacing.py: real time or
 lockstep), the MAVLink link (mavlink_link.py) and the zenoh link (zenoh_link.py), the controller
-(control/), the recorder. Each tick: own state + leader estimate -> role plan -> controller ->
-command, status, record, telemetry.
+(control/), the recorder, the pre-arm checks (prearm.py), the battery source (battery.py) and,
+for a leader, its mission (mission.py, mavlink_mission.py). Each tick: own state + leader
+estimate -> (auto-arm) -> role plan -> controller -> command, battery, status, record, telemetry.
 
 Clocks: realtime pacing uses time.monotonic() x loop.time_scale (1 on a boat; the plant's
 speed-up in a sped-up SITL run, so rates, ages and extrapolation are in sim seconds) for "now"
@@ -41,13 +43,14 @@ from autopilot.control.params import PARAMS_BY_NAME
 from autopilot.geodesy import GeoOrigin
 from autopilot.leader_input import LeaderInput
 from autopilot.mavlink_link import MavlinkLink
-from autopilot.mavlink_vehicle import MavlinkVehicle, Mode
+from autopilot.mavlink_vehicle import MavlinkVehicle
 from autopilot.msgs import CommandMode
 from autopilot.own_state import OwnStateInput, as_vessel_state
 from autopilot.pacing import LockstepPacer, RealtimePacer, Tick
 from autopilot.param_store import ParamStore
+from autopilot.readiness import Readiness, make_mission
 from autopilot.recorder import McapRecorder
-from autopilot.records import command_message, status_message, stop_message, target_message, telemetry
+from autopilot.records import command_message, status_message, stop_message, target_message
 from autopilot.roles import make_role
 from autopilot.zenoh_link import ZenohLink
 
@@ -65,12 +68,15 @@ class AutopilotProcess:
         self.ctrl = FormationController(self.store.controller_params())
         self.counters: Counter = Counter()
         self.link = MavlinkLink(cfg.sysid, cfg.endpoints, self.counters, cfg.signing_key_file)
-        self.vehicle = MavlinkVehicle(cfg.sysid, self.store, self.link.send, armed=cfg.arm_on_start, mode=Mode.FOLLOW,
-                                      on_param_change=self._on_param_change, counters=self.counters)
+        self.vehicle = MavlinkVehicle(cfg.sysid, self.store, self.link.send, on_param_change=self._on_param_change,
+                                      counters=self.counters)
         self.own_input = OwnStateInput(cfg.sysid, self._clock, self.counters)
-        self.leader_input = LeaderInput(self.store, GeoOrigin(cfg.origin_lat_deg, cfg.origin_lon_deg),
-                                        self.lockstep, self._clock, self.counters)
-        self.role = make_role(cfg.role, self.store, self.vehicle, self.leader_input, cfg.waypoints)
+        origin = GeoOrigin(cfg.origin_lat_deg, cfg.origin_lon_deg)
+        self.leader_input = LeaderInput(self.store, origin, self.lockstep, self._clock, self.counters)
+        self.role = make_role(cfg.role, self.store, self.vehicle, self.leader_input, cfg.waypoints,
+                              make_mission(cfg, self.vehicle, self.store, self.counters, origin))
+        self.ready = Readiness(cfg, self.store, self.vehicle, self.role, self.own_input, self.leader_input,
+                               self._clock, self._now)
         self.zenoh = ZenohLink(cfg.sysid, cfg.zenoh_endpoint, self.role.liveliness, self.own_input.on_payload)
         cfg.log_dir.mkdir(parents=True, exist_ok=True)
         self.rec = McapRecorder(cfg.log_dir / f"autopilot-{cfg.sysid}.mcap")
@@ -103,6 +109,7 @@ class AutopilotProcess:
         if name in PARAMS_BY_NAME:
             self.ctrl = self.ctrl.with_params(self.store.controller_params())
         self.leader_input.on_param_change(name)
+        self.ready.on_param_change(name)
         log.info("parameter %s = %r", name, self.store.get(name))
 
     def _boot_ms(self, own) -> int:
@@ -154,6 +161,7 @@ class AutopilotProcess:
         stamp = own_msg.stamp_ns if own_msg is not None else 0
         state_tick = own_msg.tick if own_msg is not None else 0
         own = as_vessel_state(own_msg)
+        self.ready.before_plan()  # arm_on_start: arms at the first tick the pre-arm checks pass
         plan = self.role.plan(now, own, leader) if self.role.commands else None
         self.seq += 1
         tau_u = tau_r = 0.0
@@ -172,7 +180,8 @@ class AutopilotProcess:
         if plan is not None:
             self.zenoh.publish_status(status.SerializeToString())
         self._record(stamp, state_tick, status, own_msg, plan, cmd_msg if plan is not None else None)
-        telem = telemetry(own_msg, self._boot_ms(own_msg), self.role.failsafe)
+        self.ready.after_command(1.0 / self.cfg.rate_hz, tau_u, tau_r, own)
+        telem = self.ready.telemetry(own_msg, self._boot_ms(own_msg), state_age, tau_u, not self.rec.closed)
         if st is not None:
             telem.dist_err_m = st.dist_m - plan.geometry.dist_m
             telem.angle_err_rad = math.remainder(st.angle_rad - plan.geometry.angle_rad, 2 * math.pi)

@@ -2,7 +2,7 @@
 
     usv-gcs [--port 14550] [--timeout S] status [--once] [--listen S]
     usv-gcs param list|get NAME|set NAME VALUE --sysid N
-    usv-gcs mode MANUAL|HOLD|FOLLOW --sysid N
+    usv-gcs mode MANUAL|HOLD|FOLLOW|AUTO --sysid N
     usv-gcs arm|disarm --sysid N
     usv-gcs formation --sysid N --distance M --angle DEG
     usv-gcs report LOGDIR [--out DIR]
@@ -25,7 +25,7 @@ from pathlib import Path
 
 os.environ.setdefault("MAVLINK20", "1")
 
-MODES = {"MANUAL": 0, "HOLD": 4, "FOLLOW": 6}
+MODES = {"MANUAL": 0, "HOLD": 4, "FOLLOW": 6, "AUTO": 10}  # ArduRover numbers (autopilot/vehicle_modes.py)
 MODE_NAMES = {v: k for k, v in MODES.items()}
 
 
@@ -183,12 +183,22 @@ def cmd_param(g: Gcs, a) -> int:
 def _command(g: Gcs, sid: int, command: int, *params) -> int:
     p = list(params) + [0.0] * (7 - len(params))
     g.to(sid).command_long_send(sid, 1, command, 0, *p)
-    ack = g.expect(sid, "COMMAND_ACK", lambda m: m.command == command)
+    reasons = []  # the STATUSTEXTs that come with a refusal ("PreArm: ...", "mode RTL not available ...")
+
+    def is_ack(m) -> bool:
+        if m.get_type() == "STATUSTEXT":
+            reasons.append(m.text)
+            return False
+        return m.command == command
+
+    ack = g.expect(sid, ["COMMAND_ACK", "STATUSTEXT"], is_ack)
     if ack is None:
         print(f"usv-gcs: no COMMAND_ACK from sysid {sid}", file=sys.stderr)
         return 1
     if ack.result != 0:
-        print(f"usv-gcs: sysid {sid} refused command {command} (MAV_RESULT {ack.result})", file=sys.stderr)
+        why = "; ".join(reasons)
+        print(f"usv-gcs: sysid {sid} refused command {command} (MAV_RESULT {ack.result})" + (f": {why}" if why else ""),
+              file=sys.stderr)
         return 1
     return 0
 

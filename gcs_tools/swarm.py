@@ -78,8 +78,12 @@ def formation_doc(scenario: str, n: int | None) -> dict:
 def vessel_toml(sysid: int, role: str, endpoints: list[str], zenoh_port: int, pacing: str, log_dir: Path,
                 origin: tuple[float, float], params: dict, time_scale: float = 1.0) -> str:
     eps = ", ".join(json.dumps(e) for e in endpoints)
-    prm = "\n".join(f"{k} = {v!r}" for k, v in params.items())
+    # SITL: arm at the first tick the pre-arm checks pass; the plant's state is RTK-grade truth; the
+    # hulls run on the simulated battery (a virtual leader has none)
+    prm = "\n".join(f"{k} = {v!r}" for k, v in {**({} if role == "virtual-leader" else {"BATT_MONITOR": 4}),
+                                                  **params}.items())
     return (f"# written by usv-swarm\n[vehicle]\nsysid = {sysid}\nrole = \"{role}\"\narm_on_start = true\n"
+            f"[state]\nfix_type = \"rtk_fixed\"\n"
             f"[mavlink]\nendpoints = [{eps}]\n[zenoh]\nendpoint = \"tcp/127.0.0.1:{zenoh_port}\"\n"
             f"[loop]\nrate_hz = 50.0\npacing = \"{pacing}\"\ntime_scale = {time_scale!r}\n[paths]\nlog_dir = \"{log_dir}\"\n"
             f"param_file = \"{log_dir}/params-{sysid}.json\"\n[geodesy]\norigin_lat_deg = {origin[0]!r}\n"

@@ -18,6 +18,9 @@ def write_vessel_config(path: Path, sysid: int, role: str, endpoints: list[str],
     path.write_text(f"""[vehicle]
 sysid = {sysid}
 role = "{role}"
+arm_on_start = true
+[state]
+fix_type = "rtk_fixed"
 [mavlink]
 endpoints = [{eps}]
 [zenoh]

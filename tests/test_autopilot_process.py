@@ -145,8 +145,8 @@ def test_real_mavlink_client_params_commands_modes(tmp_path):
     try:
         hb = _recv(gcs, "HEARTBEAT")
         assert hb is not None, "heartbeat seen"
-        assert (hb.type, hb.autopilot, hb.custom_mode) == (mav.MAV_TYPE_SURFACE_BOAT, mav.MAV_AUTOPILOT_GENERIC, 6)
-        assert hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED
+        assert (hb.type, hb.autopilot, hb.custom_mode) == (mav.MAV_TYPE_SURFACE_BOAT, mav.MAV_AUTOPILOT_ARDUPILOTMEGA, 6)
+        assert not hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED, "arm_on_start, but no own state: still disarmed"
         # full parameter list
         gcs.mav.param_request_list_send(7, 1)
         seen = {}
@@ -209,8 +209,13 @@ def test_real_mavlink_client_params_commands_modes(tmp_path):
             if _recv(gcs, "SYS_STATUS", 0.3) is not None:
                 n += 1
         assert 14 <= n <= 26, n  # ~20 in 2 s (the default is 1 Hz)
-        # disarm, capabilities, missions
-        gcs.mav.command_long_send(7, 1, mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, 0, 0, 0, 0, 0, 0)
+        # arming refused by the pre-arm checks (no plant: no own state), with the reason; capabilities, missions
+        gcs.mav.command_long_send(7, 1, mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
+        texts = []
+        ack = _recv(gcs, ["COMMAND_ACK", "STATUSTEXT"], cond=lambda m: m.get_type() == "COMMAND_ACK" and m.command ==
+                    mav.MAV_CMD_COMPONENT_ARM_DISARM or (m.get_type() == "STATUSTEXT" and texts.append(m.text)))
+        assert ack is not None and ack.result == mav.MAV_RESULT_TEMPORARILY_REJECTED
+        assert any(t.startswith("PreArm") and "own state" in t for t in texts), texts
         assert _recv(gcs, "HEARTBEAT", 3.0, cond=lambda m: not m.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED) is not None
         gcs.mav.command_long_send(7, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0)
         v = _recv(gcs, "AUTOPILOT_VERSION")

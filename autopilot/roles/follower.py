@@ -1,10 +1,13 @@
 """Follower: keeps its slot (FORM_DIST_M, FORM_ANG_DEG) on FOLL_SYSID's telemetry.
 
-Modes: MANUAL -> no control; HOLD (or no own state) -> station keeping; FOLLOW -> the leader
-estimate. Before the first leader estimate since start: zero command (STOP) and an INFO
-"waiting for leader", no failsafe (nothing was lost). Leader older than FS_LEAD_TMO_S -> failsafe FS_LEAD_ACT (STATUSTEXT CRITICAL once):
-hold, stop, or continue on the last leader motion for FS_GRACE_S then hold; the formation
-resumes by itself when fixes come back ("leader back").
+Modes: MANUAL -> no control; HOLD (or no own state) -> station keeping at the control point
+where the hold began (a new point on every entry); FOLLOW -> the leader estimate; AUTO is not a
+follower's mode (refused). Disarmed -> zero command (STOP), and no failsafe alarms.
+Before the first leader estimate since start: zero command (STOP) and an INFO "waiting for
+leader", no failsafe (nothing was lost). Leader older than FS_LEAD_TMO_S after that ->
+failsafe FS_LEAD_ACT (STATUSTEXT CRITICAL once): hold, stop, or continue on the last leader
+motion for FS_GRACE_S then hold; the formation resumes by itself when fixes come back
+("leader back").
 """
 
 from __future__ import annotations
@@ -14,9 +17,10 @@ import math
 
 from autopilot.control import Geometry, VesselState
 from autopilot.leader_input import LeaderInput
-from autopilot.mavlink_vehicle import MavlinkVehicle, Mode
+from autopilot.mavlink_vehicle import MavlinkVehicle
 from autopilot.msgs import CommandMode
 from autopilot.param_store import LeaderLostAction, ParamStore
+from autopilot.vehicle_modes import Mode
 
 from .base import NO_SLOT, HoldPoint, Plan
 
@@ -27,6 +31,9 @@ class FollowerRole:
     liveliness = "autopilot"
     commands = True
     tracks_leader = True
+    modes = frozenset({Mode.MANUAL, Mode.HOLD, Mode.FOLLOW})
+    initial_mode = Mode.FOLLOW
+    can_disarm = True
 
     def __init__(self, store: ParamStore, vehicle: MavlinkVehicle, leader: LeaderInput) -> None:
         self._store = store
@@ -40,30 +47,40 @@ class FollowerRole:
         self._announced_waiting = False
 
     def plan(self, now_s: float, own: VesselState | None, leader: VesselState | None) -> Plan:
+        self.hold.start_tick()
         geom = Geometry(self._store.get("FORM_DIST_M"), math.radians(self._store.get("FORM_ANG_DEG")))
         mode = self._vehicle.mode
+        if leader is not None:
+            self._leader_heard(leader)
+        elif self._waiting and not self._announced_waiting:
+            self._announced_waiting = True
+            self._vehicle.statustext(f"waiting for leader (sysid {self._store.get('FOLL_SYSID')})")
         if mode is Mode.MANUAL:
             return Plan(None, geom, CommandMode.COMMAND_MODE_MANUAL)
+        if not self._vehicle.armed:
+            self._end_failsafe("failsafe cleared: disarmed")
+            return Plan(None, geom, CommandMode.COMMAND_MODE_STOP)
         if mode is Mode.HOLD or own is None:
             return self._hold(own)
-        if leader is None and self._waiting:
-            if not self._announced_waiting:
-                self._announced_waiting = True
-                self._vehicle.statustext(f"waiting for leader (sysid {self._store.get('FOLL_SYSID')})")
-            return Plan(None, geom, CommandMode.COMMAND_MODE_STOP)
         if leader is not None:
-            if self._waiting:
-                self._waiting = False
-                self._vehicle.statustext("leader heard: formation started")
-                log.info("leader heard")
-            if self.failsafe:
-                self.failsafe = False
-                self.hold.clear()
-                self._vehicle.statustext("leader back: formation resumed")
-                log.info("leader back")
-            self._last_leader = leader
             return Plan(leader, geom, CommandMode.COMMAND_MODE_FORMATION)
+        if self._waiting:
+            return Plan(None, geom, CommandMode.COMMAND_MODE_STOP)
         return self._leader_lost(now_s, own, geom)
+
+    def _leader_heard(self, leader: VesselState) -> None:
+        if self._waiting:
+            self._waiting = False
+            self._vehicle.statustext("leader heard: formation can start")
+            log.info("leader heard")
+        self._end_failsafe("leader back: formation resumed")
+        self._last_leader = leader
+
+    def _end_failsafe(self, text: str) -> None:
+        if self.failsafe:
+            self.failsafe = False
+            self._vehicle.statustext(text)
+            log.info("%s", text)
 
     def _leader_lost(self, now_s: float, own: VesselState, geom: Geometry) -> Plan:
         act = LeaderLostAction(self._store.get("FS_LEAD_ACT"))
