@@ -1,7 +1,7 @@
 """The vessel's battery as the autopilot reports it (BATTERY_STATUS, SYS_STATUS): one reading per
 tick from a ``BatterySource``, chosen by BATT_MONITOR.
 
-The seam: a source is anything with ``update(dt_s, tau_u_n, tau_r_nm, u_ms, r_rads)`` (called
+The seam: a source is anything with ``update(dt_s, tau_u_n, u_ms)`` (called
 once per loop tick with what was commanded and the own state) and ``reading()`` (a
 ``BatteryReading``, or None when it knows nothing). In SITL it is ``SimulatedBattery`` below
 (BATT_MONITOR = sim). On a boat the battery management system belongs to the boat's drivers,
@@ -10,7 +10,9 @@ which would publish it next to usv/<id>/state (a ``usv/<id>/battery`` payload de
 BATT_MONITOR = none and reports no battery at all rather than a made-up one.
 
 SimulatedBattery: a documented simple model, parameters in the one table (BATT_*).
-    electrical power   P = BATT_HOTEL_KW + (|tau_u u| + |tau_r r|) / BATT_PROP_EFF     [W]
+    electrical power   P = BATT_HOTEL_KW + |tau_u u| / BATT_PROP_EFF     [W]
+                       (surge thrust power only: the yaw moment of a rudder or differential
+                       thrust costs no modelled power)
     open-circuit       V_oc = V_empty + (V_full - V_empty) * soc,  soc = E / E_cap
     terminal           V = V_oc - I R,  with P = V I  ->  I = (V_oc - sqrt(V_oc^2 - 4 R P)) / (2 R)
                        (if 4 R P > V_oc^2 the pack delivers its maximum power, I = V_oc / (2 R))
@@ -58,9 +60,9 @@ class SimulatedBattery:
         lo, hi = self._store.get("BATT_V_EMPTY"), self._store.get("BATT_V_FULL")
         return lo + (hi - lo) * soc
 
-    def update(self, dt_s: float, tau_u_n: float, tau_r_nm: float, u_ms: float, r_rads: float) -> None:
+    def update(self, dt_s: float, tau_u_n: float, u_ms: float) -> None:
         s = self._store
-        p_w = s.get("BATT_HOTEL_KW") * 1e3 + (abs(tau_u_n * u_ms) + abs(tau_r_nm * r_rads)) / s.get("BATT_PROP_EFF")
+        p_w = s.get("BATT_HOTEL_KW") * 1e3 + abs(tau_u_n * u_ms) / s.get("BATT_PROP_EFF")
         v_oc, r_ohm = self._open_circuit_v(), s.get("BATT_R_OHM")
         disc = v_oc * v_oc - 4.0 * r_ohm * p_w
         if r_ohm <= 0.0:

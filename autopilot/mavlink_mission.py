@@ -175,7 +175,7 @@ class MissionProtocol:
             return
         if seq == 0:
             lat, lon = self.home() or (0.0, 0.0)
-            it = MissionItem(lat, lon, 0.0, mav.MAV_FRAME_GLOBAL, 0.0, 0.0, 0.0, 0.0, 1)
+            it = MissionItem(lat, lon, 0.0, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT, 0.0, 0.0, 0.0, 0.0, 1)  # at the surface
         else:
             it = self.mission.items[seq - 1]
         current = int(seq == self.mission.current)

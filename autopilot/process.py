@@ -180,7 +180,7 @@ class AutopilotProcess:
         if plan is not None:
             self.zenoh.publish_status(status.SerializeToString())
         self._record(stamp, state_tick, status, own_msg, plan, cmd_msg if plan is not None else None)
-        self.ready.after_command(1.0 / self.cfg.rate_hz, tau_u, tau_r, own)
+        self.ready.after_command(1.0 / self.cfg.rate_hz, tau_u, own)
         telem = self.ready.telemetry(own_msg, self._boot_ms(own_msg), state_age, tau_u, not self.rec.closed)
         if st is not None:
             telem.dist_err_m = st.dist_m - plan.geometry.dist_m

@@ -77,9 +77,9 @@ class Readiness:
             self._auto_arm = False
             self.vehicle.arm(True)
 
-    def after_command(self, dt_s: float, tau_u_n: float, tau_r_nm: float, own) -> None:
+    def after_command(self, dt_s: float, tau_u_n: float, own) -> None:
         if self.battery is not None:
-            self.battery.update(dt_s, tau_u_n, tau_r_nm, own.u_ms if own else 0.0, own.r_rads if own else 0.0)
+            self.battery.update(dt_s, tau_u_n, own.u_ms if own else 0.0)
 
     def telemetry(self, own_msg, boot_ms: int, state_age_s: float, tau_u_n: float, logging_ok: bool):
         t = telemetry(own_msg, boot_ms, self.role.failsafe)

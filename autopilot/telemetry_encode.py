@@ -150,7 +150,7 @@ def battery_status(e, t, streams) -> list:
 def autopilot_version(e, sysid: int, encoding: ParamEncoding, missions: bool):
     caps = (mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
             | mav.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
-            | (mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT if missions else 0)
+            | mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT  # every vessel speaks the INT mission messages (a follower to refuse uploads)
             | (mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST if encoding is ParamEncoding.C_CAST
                else mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE))
     major, minor, patch = (int(x) for x in __version__.split(".")[:3])

@@ -1,0 +1,105 @@
+"""Interop with the real clients, unmodified, against live processes (issue 11): MAVSDK-Python
+(PyPI, its bundled C++ library; driven by tests/helpers/mavsdk_client.py in its own process) and
+MAVProxy headless, against the one-command swarm (deploy/sitl/swarm.sh: virtual leader 1,
+followers 2 and 3) and against a formation whose vessel 2 runs the leader role (missions)."""
+
+import json
+import os
+import selectors
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from contextlib import contextmanager
+from pathlib import Path
+
+from conftest import ROOT
+from plantproc import HELPERS, free_port, start_plant, stop
+from swarmproc import start_autopilot, write_vessel_config
+
+MAVPROXY = shutil.which("mavproxy.py", path=str(Path(sys.executable).parent))
+
+
+@contextmanager
+def live_swarm(tmp_path, base: int):
+    """The swarm in real time on free ports; yields the GCS port; Ctrl-C at the end."""
+    gport = free_port()
+    sw = subprocess.Popen([str(ROOT / "deploy" / "sitl" / "swarm.sh"), "--log-dir", str(tmp_path / "run"),
+                           "--gcs-port", str(gport), "--zenoh-port", str(free_port()), "--peer-base-port",
+                           str(base + (os.getpid() % 500) * 40)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                          text=True, start_new_session=True)
+    try:
+        end = time.monotonic() + 90
+        while time.monotonic() < end and not sw.stdout.readline().startswith("ready"):
+            assert sw.poll() is None, sw.stderr.read()[-2000:]
+        yield gport
+    finally:
+        os.killpg(sw.pid, signal.SIGINT)
+        sw.communicate(timeout=60)
+
+
+@contextmanager
+def leader_formation(tmp_path):
+    """Real time: the plant (paper-line), vessel 2 in the leader role, vessel 3 following it; the
+    GCS port gets both."""
+    zport, gport, peer3, logs = free_port(), free_port(), free_port(), tmp_path / "logs"
+    logs.mkdir()
+    lead = write_vessel_config(tmp_path / "v2.toml", 2, "leader", [f"udpout:127.0.0.1:{gport}",
+                                                                   f"udpout:127.0.0.1:{peer3}"], zport, "realtime",
+                               logs, {"LEAD_PATH": 0, "LEAD_SPEED_MS": 2.0, "LEAD_RADIUS_M": 10.0})
+    foll = write_vessel_config(tmp_path / "v3.toml", 3, "follower", [f"udpout:127.0.0.1:{gport}",
+                                                                     f"udpin:127.0.0.1:{peer3}"], zport, "realtime",
+                               logs, {"FOLL_SYSID": 2, "FORM_DIST_M": 8.0, "FORM_ANG_DEG": -90.0})
+    plant = start_plant(zport, "--scenario", "paper-line")
+    aps = [start_autopilot(lead), start_autopilot(foll)]
+    try:
+        yield gport, logs
+    finally:
+        for a in aps:
+            stop(a, signal.SIGINT)
+        stop(plant, signal.SIGINT)
+
+
+def _mavsdk(port: int, scenario: str, timeout_s: float = 150) -> dict:
+    p = subprocess.run([sys.executable, str(HELPERS / "mavsdk_client.py"), str(port), scenario], capture_output=True,
+                       text=True, timeout=timeout_s)
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-3000:]
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+def test_mavsdk_modes_params_health_arming_against_a_live_swarm(tmp_path):
+    with live_swarm(tmp_path, 24000) as gport:
+        r = _mavsdk(gport, "swarm")
+    assert r["autopilot"].endswith("2") or "ArduPilot" in r["autopilot"], json.dumps(r)  # MAVSDK sees ArduPilot
+    # telemetry.health(): the standard "wait until healthy" loop ends
+    assert r["health"] == {"global": True, "home": True, "armable": True}, json.dumps(r)
+    assert r["gps_fix"] in ("6", "RTK_FIXED", "FixType.RTK_FIXED"), json.dumps(r)  # the plant is RTK-grade truth
+    assert r["battery"]["v"] > 500 and 90 <= r["battery"]["pct"] <= 100, json.dumps(r)  # the SITL pack, not 0 V
+    # the real mode, by name; the swarm's follower armed itself once its checks passed
+    assert r["armed_at_start"] and r["mode_follow"] == "FOLLOW_ME", json.dumps(r)
+    # parameters: integers and floats decoded right (C_CAST, as MAVSDK does for ArduPilot)
+    assert r["foll_sysid"] == 1 and r["fs_lead_act"] == 1, json.dumps(r)  # not 1065353216
+    assert r["form_dist"] == 5.0 and r["form_dist_set"] == 6.5, json.dumps(r)
+    # HOLD by MAVSDK's hold(); RTL and LAND refused as UNSUPPORTED and the mode stays HOLD
+    assert r["hold"] == "SUCCESS" and r["mode_after_hold"] == "HOLD", json.dumps(r)
+    assert r["rtl"] == "UNSUPPORTED" and r["land"] == "UNSUPPORTED" and r["mode_after_rtl"] == "HOLD", json.dumps(r)
+    assert r["disarm"] == "SUCCESS" and r["armed_after_disarm"] is False and r["arm"] == "SUCCESS", json.dumps(r)
+    assert r["mission_upload_follower"] == "UNSUPPORTED", json.dumps(r)  # a follower flies no missions
+    # the virtual leader refuses what it cannot honour, and keeps moving
+    assert r["relay_mode"] == "MISSION" and r["relay_hold"] == "UNSUPPORTED" and r["relay_disarm"] == "UNSUPPORTED", json.dumps(r)
+    assert r["relay_mode_after"] == "MISSION" and r["relay_armed_after"] is True, json.dumps(r)
+
+
+def test_mavsdk_mission_upload_download_start_and_progress_on_a_leader(tmp_path):
+    with leader_formation(tmp_path) as (gport, logs):
+        r = _mavsdk(gport, "mission")
+        stored = json.loads((logs / "mission-2.json").read_text())  # persisted (then cleared by the client)
+    assert r["upload"] == "SUCCESS", json.dumps(r)
+    # item 0 is home (ArduPilot numbering), then the three waypoints as sent, to the 1e-7 deg of MAVLink
+    assert len(r["download"]) == 4 and all(abs(a - c) < 2e-7 and abs(b - d) < 2e-7
+                                           for (a, b), (c, d) in zip(r["download"][1:], r["sent"])), json.dumps(r)
+    assert r["armed"] and r["start"] == "SUCCESS" and r["mode"] == "MISSION", json.dumps(r)
+    # MAVSDK counts home as its item 0 too: 4 items; current 2 = waypoint 1 reached (MISSION_ITEM_REACHED)
+    assert r["progress"] is not None and r["progress"][0] >= 2 and r["progress"][1] == 4, json.dumps(r)
+    assert r["clear"] == "SUCCESS" and stored["items"] == [], (r, stored)
