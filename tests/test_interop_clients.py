@@ -115,6 +115,12 @@ def test_mavproxy_modes_params_arming_and_no_false_warnings_against_a_live_swarm
             assert mp.wait("Detected vehicle 2:1", 30) and mp.wait("FOLLOW>", 30), mp.text[-2000:]
             assert mp.wait(f"Received {len(ALL_PARAMS)} parameters", 60), mp.text[-2000:]
             loaded = mp.mark()
+            # the shipped parameter metadata, read by MAVProxy's own `param help`
+            m = mp.send(f"param set_xml_filepath {ROOT / 'autopilot' / 'metadata' / 'apm.pdef.xml'}")
+            mp.send("param help FS_LEAD_ACT")
+            assert mp.wait("continue", 10, m), mp.since(m)
+            helptext = mp.since(m)
+            assert "leader-lost action" in helptext and re.search(r"0 : hold", helptext), helptext
             m = mp.send("mode HOLD")
             assert mp.wait("DO_SET_MODE: ACCEPTED", 10, m) and mp.wait("Mode HOLD", 10, m), mp.since(m)
             m = mp.send("rtl")
