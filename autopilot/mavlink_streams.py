@@ -84,7 +84,6 @@ class Streams:
         self.send = send
         self.counters = counters
         self.encoding = encoding  # advertised in AUTOPILOT_VERSION
-        self.missions = False  # advertises MISSION_INT (the leader's mission protocol)
         self.intervals_s = dict(DEFAULT_INTERVALS_S)
         self._last_sent: dict[int, float] = {}
         self.home: tuple[float, float] | None = None
@@ -111,7 +110,7 @@ class Streams:
 
     def emit(self, msg_id: int, t: Telemetry) -> bool:
         if msg_id == mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
-            self.send(autopilot_version(self.enc, self.sysid, self.encoding, self.missions))
+            self.send(autopilot_version(self.enc, self.sysid, self.encoding))
             return True
         encoder = ENCODERS.get(msg_id)
         if encoder is None:

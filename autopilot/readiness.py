@@ -37,7 +37,6 @@ def make_mission(cfg: AutopilotConfig, vehicle: MavlinkVehicle, store: ParamStor
         log.warning("%s", e)
     v = vehicle
     v.mission = MissionProtocol(mission, v.enc, v.send, v.statustext, counters, lambda: v.home)
-    v.streams.missions = True
     return MissionFlight(v.mission, origin, store)
 
 

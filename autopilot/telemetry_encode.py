@@ -147,10 +147,10 @@ def battery_status(e, t, streams) -> list:
                                     state, ext)]
 
 
-def autopilot_version(e, sysid: int, encoding: ParamEncoding, missions: bool):
+def autopilot_version(e, sysid: int, encoding: ParamEncoding):
     caps = (mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
             | mav.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
-            | mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT  # every vessel speaks the INT mission messages (a follower to refuse uploads)
+            | mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT  # every vessel: a follower refuses uploads in them
             | (mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST if encoding is ParamEncoding.C_CAST
                else mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE))
     major, minor, patch = (int(x) for x in __version__.split(".")[:3])

@@ -105,3 +105,46 @@ def test_hold_twice_minutes_apart_holds_where_it_is_entered(tmp_path):
     for tgt, cp in ((tgt1, cp1), (tgt2, cp2)):
         assert math.dist(tgt, cp) < 1.0, (tgt, cp)  # the target is where the control point was at entry
     assert all(len(t) == 1 for t in targets), "one fixed target per hold"
+
+
+def test_real_time_swarm_start_sends_no_leader_lost(tmp_path):
+    """Issue 11 item 5: a GCS listening from before a real-time swarm starts sees each follower
+    wait (INFO), hear its leader and arm, and never a CRITICAL "leader lost" / CRITICAL heartbeat."""
+    import os
+    import subprocess
+
+    from conftest import ROOT
+
+    gport = free_port()
+    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gport}", source_system=255, source_component=190,
+                                     dialect="common")
+    sw = subprocess.Popen([str(ROOT / "deploy" / "sitl" / "swarm.sh"), "--log-dir", str(tmp_path / "run"),
+                           "--gcs-port", str(gport), "--zenoh-port", str(free_port()), "--peer-base-port",
+                           str(26000 + (os.getpid() % 500) * 40), "--duration", "15"], stdout=subprocess.PIPE,
+                          stderr=subprocess.PIPE, text=True, start_new_session=True)
+    texts, critical_hb, armed = [], set(), set()
+    try:
+        end = time.monotonic() + 60
+        while time.monotonic() < end and sw.poll() is None:
+            m = gcs.recv_match(type=["STATUSTEXT", "HEARTBEAT"], blocking=True, timeout=0.2)
+            if m is None or m.get_srcSystem() not in (2, 3):
+                continue
+            if m.get_type() == "STATUSTEXT":
+                texts.append((m.get_srcSystem(), m.severity, m.text))
+            else:
+                if m.system_status == mav.MAV_STATE_CRITICAL:
+                    critical_hb.add(m.get_srcSystem())
+                if m.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED:
+                    armed.add(m.get_srcSystem())
+        out, err = sw.communicate(timeout=60)
+    finally:
+        if sw.poll() is None:
+            os.killpg(sw.pid, signal.SIGINT)
+            sw.communicate(timeout=60)
+        gcs.close()
+    assert sw.returncode == 0, err[-2000:]
+    for vid in (2, 3):
+        mine = [(sev, t) for v, sev, t in texts if v == vid]
+        assert any("leader heard" in t for _, t in mine), mine
+        assert not any("leader lost" in t or sev <= mav.MAV_SEVERITY_CRITICAL for sev, t in mine), mine
+    assert armed == {2, 3} and not critical_hb, (armed, critical_hb)
