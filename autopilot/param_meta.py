@@ -64,7 +64,7 @@ def _xml_param(p: ParamSpec, prefix: str) -> str:
     doc = f"{p.description}. Default {_num(default) if math.isfinite(default) else default}"
     if p.name in PRACTICAL_DEFAULTS:
         doc += " (the practical preset)"
-    lines = [f'      <param humanName={quoteattr(p.name)} name={quoteattr(prefix + p.name)} '
+    lines = [f'      <param humanName={quoteattr(p.description.split(":")[0])} name={quoteattr(prefix + p.name)} '
              f'documentation={quoteattr(doc)} user="Standard">']
     if math.isfinite(p.lo) and math.isfinite(p.hi) and not _enum_values(p) and p.name not in BITMASKS:
         lines.append(f'        <field name="Range">{_num(p.lo)} {_num(p.hi)}</field>')

@@ -3,91 +3,91 @@
 <paramfile>
   <vehicles>
     <parameters name="Rover">
-      <param humanName="FOLL_SYSID" name="Rover:FOLL_SYSID" documentation="MAVLink sysid of the vessel to follow (leader, or another follower). Default 1" user="Standard">
+      <param humanName="MAVLink sysid of the vessel to follow (leader, or another follower)" name="Rover:FOLL_SYSID" documentation="MAVLink sysid of the vessel to follow (leader, or another follower). Default 1" user="Standard">
         <field name="Range">1 255</field>
       </param>
-      <param humanName="FORM_DIST_M" name="Rover:FORM_DIST_M" documentation="formation slot: distance l_d of the control point from the leader. Default 5" user="Standard">
+      <param humanName="formation slot" name="Rover:FORM_DIST_M" documentation="formation slot: distance l_d of the control point from the leader. Default 5" user="Standard">
         <field name="Range">0 1000</field>
         <field name="Units">m</field>
       </param>
-      <param humanName="FORM_ANG_DEG" name="Rover:FORM_ANG_DEG" documentation="formation slot: angle phi_d from the leader's heading (+90 starboard). Default 90" user="Standard">
+      <param humanName="formation slot" name="Rover:FORM_ANG_DEG" documentation="formation slot: angle phi_d from the leader's heading (+90 starboard). Default 90" user="Standard">
         <field name="Range">-180 180</field>
         <field name="Units">deg</field>
       </param>
-      <param humanName="FS_LEAD_TMO_S" name="Rover:FS_LEAD_TMO_S" documentation="leader data older than this -&gt; failsafe action. Default 1" user="Standard">
+      <param humanName="leader data older than this -&gt; failsafe action" name="Rover:FS_LEAD_TMO_S" documentation="leader data older than this -&gt; failsafe action. Default 1" user="Standard">
         <field name="Range">0.05 60</field>
         <field name="Units">s</field>
       </param>
-      <param humanName="FS_LEAD_ACT" name="Rover:FS_LEAD_ACT" documentation="leader-lost action: hold / stop / continue on last leader motion for FS_GRACE_S. Default 0" user="Standard">
+      <param humanName="leader-lost action" name="Rover:FS_LEAD_ACT" documentation="leader-lost action: hold / stop / continue on last leader motion for FS_GRACE_S. Default 0" user="Standard">
         <values>
           <value code="0">hold</value>
           <value code="1">stop</value>
           <value code="2">continue</value>
         </values>
       </param>
-      <param humanName="FS_GRACE_S" name="Rover:FS_GRACE_S" documentation="continue action: how long to extrapolate the lost leader. Default 3" user="Standard">
+      <param humanName="continue action" name="Rover:FS_GRACE_S" documentation="continue action: how long to extrapolate the lost leader. Default 3" user="Standard">
         <field name="Range">0 60</field>
         <field name="Units">s</field>
       </param>
-      <param humanName="FS_STATE_TMO_S" name="Rover:FS_STATE_TMO_S" documentation="own state older than this -&gt; zero command. Default 0.3" user="Standard">
+      <param humanName="own state older than this -&gt; zero command" name="Rover:FS_STATE_TMO_S" documentation="own state older than this -&gt; zero command. Default 0.3" user="Standard">
         <field name="Range">0.02 10</field>
         <field name="Units">s</field>
       </param>
-      <param humanName="LEAD_PATH" name="Rover:LEAD_PATH" documentation="leader role: path to fly: line, circle, or the vessel file's waypoints. Default 0" user="Standard">
+      <param humanName="leader role" name="Rover:LEAD_PATH" documentation="leader role: path to fly: line, circle, or the vessel file's waypoints. Default 0" user="Standard">
         <values>
           <value code="0">line</value>
           <value code="1">circle</value>
           <value code="2">waypoints</value>
         </values>
       </param>
-      <param humanName="LEAD_SPEED_MS" name="Rover:LEAD_SPEED_MS" documentation="leader role: speed along the path. Default 2" user="Standard">
+      <param humanName="leader role" name="Rover:LEAD_SPEED_MS" documentation="leader role: speed along the path. Default 2" user="Standard">
         <field name="Range">0 8</field>
         <field name="Units">m/s</field>
       </param>
-      <param humanName="LEAD_HDG_DEG" name="Rover:LEAD_HDG_DEG" documentation="leader role: initial course of the path (from north, clockwise). Default 90" user="Standard">
+      <param humanName="leader role" name="Rover:LEAD_HDG_DEG" documentation="leader role: initial course of the path (from north, clockwise). Default 90" user="Standard">
         <field name="Range">-360 360</field>
         <field name="Units">deg</field>
       </param>
-      <param humanName="LEAD_RADIUS_M" name="Rover:LEAD_RADIUS_M" documentation="leader role: circle radius / turn radius between waypoints. Default 30" user="Standard">
+      <param humanName="leader role" name="Rover:LEAD_RADIUS_M" documentation="leader role: circle radius / turn radius between waypoints. Default 30" user="Standard">
         <field name="Range">5 10000</field>
         <field name="Units">m</field>
       </param>
-      <param humanName="LEAD_TURN" name="Rover:LEAD_TURN" documentation="leader role: circle direction, +1 starboard (clockwise), -1 port. Default 1" user="Standard">
+      <param humanName="leader role" name="Rover:LEAD_TURN" documentation="leader role: circle direction, +1 starboard (clockwise), -1 port. Default 1" user="Standard">
         <field name="Range">-1 1</field>
       </param>
-      <param humanName="ARMING_CHECK" name="Rover:ARMING_CHECK" documentation="pre-arm checks: 1 all, 0 none, else the sum of 8 own position, 32 parameters, 256 battery, 65536 leader fix. Default 1" user="Standard">
+      <param humanName="pre-arm checks" name="Rover:ARMING_CHECK" documentation="pre-arm checks: 1 all, 0 none, else the sum of 8 own position, 32 parameters, 256 battery, 65536 leader fix. Default 1" user="Standard">
         <field name="Bitmask">0:All,3:Own position,5:Parameters,8:Battery,16:Leader fix</field>
       </param>
-      <param humanName="BATT_MONITOR" name="Rover:BATT_MONITOR" documentation="battery source: 0 none, 4 the SITL model (battery.py). Default 0" user="Standard">
+      <param humanName="battery source" name="Rover:BATT_MONITOR" documentation="battery source: 0 none, 4 the SITL model (battery.py). Default 0" user="Standard">
         <values>
           <value code="0">none</value>
           <value code="4">sim</value>
         </values>
       </param>
-      <param humanName="BATT_CAP_KWH" name="Rover:BATT_CAP_KWH" documentation="SITL battery: usable energy when full. Default 1000" user="Standard">
+      <param humanName="SITL battery" name="Rover:BATT_CAP_KWH" documentation="SITL battery: usable energy when full. Default 1000" user="Standard">
         <field name="Range">0.1 100000</field>
         <field name="Units">kWh</field>
       </param>
-      <param humanName="BATT_V_FULL" name="Rover:BATT_V_FULL" documentation="SITL battery: open-circuit voltage when full. Default 806.4" user="Standard">
+      <param humanName="SITL battery" name="Rover:BATT_V_FULL" documentation="SITL battery: open-circuit voltage when full. Default 806.4" user="Standard">
         <field name="Range">1 2000</field>
         <field name="Units">V</field>
       </param>
-      <param humanName="BATT_V_EMPTY" name="Rover:BATT_V_EMPTY" documentation="SITL battery: open-circuit voltage when empty. Default 576" user="Standard">
+      <param humanName="SITL battery" name="Rover:BATT_V_EMPTY" documentation="SITL battery: open-circuit voltage when empty. Default 576" user="Standard">
         <field name="Range">1 2000</field>
         <field name="Units">V</field>
       </param>
-      <param humanName="BATT_R_OHM" name="Rover:BATT_R_OHM" documentation="SITL battery: internal resistance (voltage sag I R). Default 0.05" user="Standard">
+      <param humanName="SITL battery" name="Rover:BATT_R_OHM" documentation="SITL battery: internal resistance (voltage sag I R). Default 0.05" user="Standard">
         <field name="Range">0 10</field>
         <field name="Units">Ohm</field>
       </param>
-      <param humanName="BATT_HOTEL_KW" name="Rover:BATT_HOTEL_KW" documentation="SITL battery: constant load of the electronics and pumps. Default 5" user="Standard">
+      <param humanName="SITL battery" name="Rover:BATT_HOTEL_KW" documentation="SITL battery: constant load of the electronics and pumps. Default 5" user="Standard">
         <field name="Range">0 1000</field>
         <field name="Units">kW</field>
       </param>
-      <param humanName="BATT_PROP_EFF" name="Rover:BATT_PROP_EFF" documentation="SITL battery: propulsion efficiency, shaft power / electrical power. Default 0.6" user="Standard">
+      <param humanName="SITL battery" name="Rover:BATT_PROP_EFF" documentation="SITL battery: propulsion efficiency, shaft power / electrical power. Default 0.6" user="Standard">
         <field name="Range">0.05 1</field>
       </param>
-      <param humanName="BATT_LOW_PCT" name="Rover:BATT_LOW_PCT" documentation="battery below this: low (warning, arming refused). Default 20" user="Standard">
+      <param humanName="battery below this" name="Rover:BATT_LOW_PCT" documentation="battery below this: low (warning, arming refused). Default 20" user="Standard">
         <field name="Range">0 100</field>
         <field name="Units">%</field>
       </param>
@@ -95,197 +95,197 @@
   </vehicles>
   <libraries>
     <parameters name="FormationController">
-      <param humanName="VIRTUAL" name="VIRTUAL" documentation="virtual velocity law: bioinspired (17) or backstepping (12). Default 0" user="Standard">
+      <param humanName="virtual velocity law" name="VIRTUAL" documentation="virtual velocity law: bioinspired (17) or backstepping (12). Default 0" user="Standard">
         <values>
           <value code="0">bioinspired</value>
           <value code="1">backstepping</value>
         </values>
       </param>
-      <param humanName="DYNAMIC" name="DYNAMIC" documentation="dynamic controller: smc (18)-(30) or backstepping (31)-(32). Default 0" user="Standard">
+      <param humanName="dynamic controller" name="DYNAMIC" documentation="dynamic controller: smc (18)-(30) or backstepping (31)-(32). Default 0" user="Standard">
         <values>
           <value code="0">smc</value>
           <value code="1">backstepping</value>
         </values>
       </param>
-      <param humanName="YAW_MODE" name="YAW_MODE" documentation="yaw channel: printed law, or cp_rate (yaw-rate reference from the control-point lateral row). Default 1 (the practical preset)" user="Standard">
+      <param humanName="yaw channel" name="YAW_MODE" documentation="yaw channel: printed law, or cp_rate (yaw-rate reference from the control-point lateral row). Default 1 (the practical preset)" user="Standard">
         <values>
           <value code="0">printed</value>
           <value code="1">cp_rate</value>
         </values>
       </param>
-      <param humanName="SW_FN" name="SW_FN" documentation="switching function of (21),(29) and the yaw-rate loop: sgn (printed) or sat(s/phi). Default 1 (the practical preset)" user="Standard">
+      <param humanName="switching function of (21),(29) and the yaw-rate loop" name="SW_FN" documentation="switching function of (21),(29) and the yaw-rate loop: sgn (printed) or sat(s/phi). Default 1 (the practical preset)" user="Standard">
         <values>
           <value code="0">sgn</value>
           <value code="1">sat</value>
         </values>
       </param>
-      <param humanName="SH_DISC" name="SH_DISC" documentation="shunting discretisation: exact ZOH solution or forward Euler + clip. Default 0" user="Standard">
+      <param humanName="shunting discretisation" name="SH_DISC" documentation="shunting discretisation: exact ZOH solution or forward Euler + clip. Default 0" user="Standard">
         <values>
           <value code="0">exact</value>
           <value code="1">euler</value>
         </values>
       </param>
-      <param humanName="VL_SIGN" name="VL_SIGN" documentation="sign of the v_L cos term in Gamma_v/v_d: +1 derived from (9), -1 as printed in (12),(17); 0 drops it. Default 1" user="Standard">
+      <param humanName="sign of the v_L cos term in Gamma_v/v_d" name="VL_SIGN" documentation="sign of the v_L cos term in Gamma_v/v_d: +1 derived from (9), -1 as printed in (12),(17); 0 drops it. Default 1" user="Standard">
         <field name="Range">-1 1</field>
       </param>
-      <param humanName="KV_SIGN" name="KV_SIGN" documentation="sign of k_v*dGamma_v inside the bracket of (28): +1 as printed, -1 consistent with (27). Default 1" user="Standard">
+      <param humanName="sign of k_v*dGamma_v inside the bracket of (28)" name="KV_SIGN" documentation="sign of k_v*dGamma_v inside the bracket of (28): +1 as printed, -1 consistent with (27). Default 1" user="Standard">
         <field name="Range">-1 1</field>
       </param>
-      <param humanName="SW2_SIGN" name="SW2_SIGN" documentation="sign of the switching term (29): -1 as printed, +1 as the model derivation gives. Default -1" user="Standard">
+      <param humanName="sign of the switching term (29)" name="SW2_SIGN" documentation="sign of the switching term (29): -1 as printed, +1 as the model derivation gives. Default -1" user="Standard">
         <field name="Range">-1 1</field>
       </param>
-      <param humanName="DIST_FF" name="DIST_FF" documentation="1: use the disturbance estimate input (du, dv, dr and dv/dt) as (20),(28) print; 0: assume zero. Default 0 (the practical preset)" user="Standard">
+      <param humanName="1" name="DIST_FF" documentation="1: use the disturbance estimate input (du, dv, dr and dv/dt) as (20),(28) print; 0: assume zero. Default 0 (the practical preset)" user="Standard">
         <field name="Range">0 1</field>
       </param>
-      <param humanName="CP_OFFSET_M" name="CP_OFFSET_M" documentation="d: control point P ahead of the centre of mass, eq. (2); unstated in the paper. Default 10 (the practical preset)" user="Standard">
+      <param humanName="d" name="CP_OFFSET_M" documentation="d: control point P ahead of the centre of mass, eq. (2); unstated in the paper. Default 10 (the practical preset)" user="Standard">
         <field name="Range">0.1 100</field>
         <field name="Units">m</field>
       </param>
-      <param humanName="K1" name="K1" documentation="k1: backstepping surge-error gain, eq. (12). Default 3" user="Standard">
+      <param humanName="k1" name="K1" documentation="k1: backstepping surge-error gain, eq. (12). Default 3" user="Standard">
         <field name="Range">0 100</field>
         <field name="Units">1/s</field>
       </param>
-      <param humanName="K2" name="K2" documentation="k2: backstepping sway-error gain, eq. (12). Default 3" user="Standard">
+      <param humanName="k2" name="K2" documentation="k2: backstepping sway-error gain, eq. (12). Default 3" user="Standard">
         <field name="Range">0 100</field>
         <field name="Units">1/s</field>
       </param>
-      <param humanName="K3" name="K3" documentation="k3: heading-error gain in r_d / Gamma_r, eqs. (12),(17). Default 3" user="Standard">
+      <param humanName="k3" name="K3" documentation="k3: heading-error gain in r_d / Gamma_r, eqs. (12),(17). Default 3" user="Standard">
         <field name="Range">0 100</field>
         <field name="Units">1/s</field>
       </param>
-      <param humanName="K" name="K" documentation="k: bioinspired gain on V_x, V_y, eq. (17). Default 3" user="Standard">
+      <param humanName="k" name="K" documentation="k: bioinspired gain on V_x, V_y, eq. (17). Default 3" user="Standard">
         <field name="Range">0 100</field>
         <field name="Units">1/s</field>
       </param>
-      <param humanName="SH_A1" name="SH_A1" documentation="A1: passive decay of V_x, eq. (16). Default 4" user="Standard">
+      <param humanName="A1" name="SH_A1" documentation="A1: passive decay of V_x, eq. (16). Default 4" user="Standard">
         <field name="Range">0 1000</field>
         <field name="Units">1/s</field>
       </param>
-      <param humanName="SH_B1" name="SH_B1" documentation="B1: upper bound of V_x. Default 6" user="Standard">
+      <param humanName="B1" name="SH_B1" documentation="B1: upper bound of V_x. Default 6" user="Standard">
         <field name="Range">0 1000</field>
         <field name="Units">m</field>
       </param>
-      <param humanName="SH_D1" name="SH_D1" documentation="D1: lower bound magnitude of V_x. Default 6" user="Standard">
+      <param humanName="D1" name="SH_D1" documentation="D1: lower bound magnitude of V_x. Default 6" user="Standard">
         <field name="Range">0 1000</field>
         <field name="Units">m</field>
       </param>
-      <param humanName="SH_A2" name="SH_A2" documentation="A2: passive decay of V_y. Default 4" user="Standard">
+      <param humanName="A2" name="SH_A2" documentation="A2: passive decay of V_y. Default 4" user="Standard">
         <field name="Range">0 1000</field>
         <field name="Units">1/s</field>
       </param>
-      <param humanName="SH_B2" name="SH_B2" documentation="B2: upper bound of V_y. Default 5" user="Standard">
+      <param humanName="B2" name="SH_B2" documentation="B2: upper bound of V_y. Default 5" user="Standard">
         <field name="Range">0 1000</field>
         <field name="Units">m</field>
       </param>
-      <param humanName="SH_D2" name="SH_D2" documentation="D2: lower bound magnitude of V_y. Default 5" user="Standard">
+      <param humanName="D2" name="SH_D2" documentation="D2: lower bound magnitude of V_y. Default 5" user="Standard">
         <field name="Range">0 1000</field>
         <field name="Units">m</field>
       </param>
-      <param humanName="SH_A3" name="SH_A3" documentation="A3: passive decay of V_psi. Default 4" user="Standard">
+      <param humanName="A3" name="SH_A3" documentation="A3: passive decay of V_psi. Default 4" user="Standard">
         <field name="Range">0 1000</field>
         <field name="Units">1/s</field>
       </param>
-      <param humanName="SH_B3" name="SH_B3" documentation="B3: upper bound of V_psi. Default 5" user="Standard">
+      <param humanName="B3" name="SH_B3" documentation="B3: upper bound of V_psi. Default 5" user="Standard">
         <field name="Range">0 1000</field>
         <field name="Units">rad</field>
       </param>
-      <param humanName="SH_D3" name="SH_D3" documentation="D3: lower bound magnitude of V_psi. Default 5" user="Standard">
+      <param humanName="D3" name="SH_D3" documentation="D3: lower bound magnitude of V_psi. Default 5" user="Standard">
         <field name="Range">0 1000</field>
         <field name="Units">rad</field>
       </param>
-      <param humanName="U_REF_MAX_MS" name="U_REF_MAX_MS" documentation="upper clamp on the surge reference Gamma_u (inf: none). Default 8 (the practical preset)" user="Standard">
+      <param humanName="upper clamp on the surge reference Gamma_u (inf" name="U_REF_MAX_MS" documentation="upper clamp on the surge reference Gamma_u (inf: none). Default 8 (the practical preset)" user="Standard">
         <field name="Units">m/s</field>
       </param>
-      <param humanName="U_REF_MIN_MS" name="U_REF_MIN_MS" documentation="lower clamp on the surge reference Gamma_u (-inf: none). Default 0 (the practical preset)" user="Standard">
+      <param humanName="lower clamp on the surge reference Gamma_u (-inf" name="U_REF_MIN_MS" documentation="lower clamp on the surge reference Gamma_u (-inf: none). Default 0 (the practical preset)" user="Standard">
         <field name="Units">m/s</field>
       </param>
-      <param humanName="DERIV_TAU_S" name="DERIV_TAU_S" documentation="dirty-derivative time constant for dGamma/dt: tau s/(tau s + 1), backward Euler; 0 = backward difference. Default 0.1 (the practical preset)" user="Standard">
+      <param humanName="dirty-derivative time constant for dGamma/dt" name="DERIV_TAU_S" documentation="dirty-derivative time constant for dGamma/dt: tau s/(tau s + 1), backward Euler; 0 = backward difference. Default 0.1 (the practical preset)" user="Standard">
         <field name="Range">0 10</field>
         <field name="Units">s</field>
       </param>
-      <param humanName="SMC_LAM1" name="SMC_LAM1" documentation="lambda1: surge sliding surface, eq. (18). Default 1" user="Standard">
+      <param humanName="lambda1" name="SMC_LAM1" documentation="lambda1: surge sliding surface, eq. (18). Default 1" user="Standard">
         <field name="Range">0 100</field>
         <field name="Units">1/s</field>
       </param>
-      <param humanName="SMC_ETA1" name="SMC_ETA1" documentation="eta1: surge switching gain, eq. (21). Default 20000 (the practical preset)" user="Standard">
+      <param humanName="eta1" name="SMC_ETA1" documentation="eta1: surge switching gain, eq. (21). Default 20000 (the practical preset)" user="Standard">
         <field name="Range">0 1000000000</field>
         <field name="Units">N</field>
       </param>
-      <param humanName="SMC_PHI1" name="SMC_PHI1" documentation="surge boundary-layer width (used when SW_FN = sat). Default 0.5 (the practical preset)" user="Standard">
+      <param humanName="surge boundary-layer width (used when SW_FN = sat)" name="SMC_PHI1" documentation="surge boundary-layer width (used when SW_FN = sat). Default 0.5 (the practical preset)" user="Standard">
         <field name="Range">1e-06 100</field>
         <field name="Units">m/s</field>
       </param>
-      <param humanName="SMC_LAM2" name="SMC_LAM2" documentation="lambda2: sway sliding surface, eq. (23). Default 1.3" user="Standard">
+      <param humanName="lambda2" name="SMC_LAM2" documentation="lambda2: sway sliding surface, eq. (23). Default 1.3" user="Standard">
         <field name="Range">0 100</field>
         <field name="Units">1/s</field>
       </param>
-      <param humanName="SMC_ETA2" name="SMC_ETA2" documentation="eta2: sway switching gain, eq. (29) (scaled by m22 m33/(m11 u_F)). Default 300" user="Standard">
+      <param humanName="eta2" name="SMC_ETA2" documentation="eta2: sway switching gain, eq. (29) (scaled by m22 m33/(m11 u_F)). Default 300" user="Standard">
         <field name="Range">0 1000000000</field>
         <field name="Units">m/s^2</field>
       </param>
-      <param humanName="SMC_PHI2" name="SMC_PHI2" documentation="sway boundary-layer width (used when SW_FN = sat). Default 0.1" user="Standard">
+      <param humanName="sway boundary-layer width (used when SW_FN = sat)" name="SMC_PHI2" documentation="sway boundary-layer width (used when SW_FN = sat). Default 0.1" user="Standard">
         <field name="Range">1e-06 100</field>
         <field name="Units">m/s^2</field>
       </param>
-      <param humanName="SMC_KV" name="SMC_KV" documentation="k_v: acceleration-error feedback, eq. (27); unstated in the paper. Default 1" user="Standard">
+      <param humanName="k_v" name="SMC_KV" documentation="k_v: acceleration-error feedback, eq. (27); unstated in the paper. Default 1" user="Standard">
         <field name="Range">0 100</field>
         <field name="Units">1/s</field>
       </param>
-      <param humanName="UF_MIN_MS" name="UF_MIN_MS" documentation="floor on u_F in the 1/u_F terms of (28)-(29); unstated in the paper. Default 0.5" user="Standard">
+      <param humanName="floor on u_F in the 1/u_F terms of (28)-(29); unstated in the paper" name="UF_MIN_MS" documentation="floor on u_F in the 1/u_F terms of (28)-(29); unstated in the paper. Default 0.5" user="Standard">
         <field name="Range">0.01 20</field>
         <field name="Units">m/s</field>
       </param>
-      <param humanName="BS_K6" name="BS_K6" documentation="k6: surge-velocity gain, eq. (31); unstated in the paper. Default 1" user="Standard">
+      <param humanName="k6" name="BS_K6" documentation="k6: surge-velocity gain, eq. (31); unstated in the paper. Default 1" user="Standard">
         <field name="Range">0 100</field>
         <field name="Units">1/s</field>
       </param>
-      <param humanName="BS_K7" name="BS_K7" documentation="k7: yaw-rate gain, eq. (32); unstated in the paper. Default 1" user="Standard">
+      <param humanName="k7" name="BS_K7" documentation="k7: yaw-rate gain, eq. (32); unstated in the paper. Default 1" user="Standard">
         <field name="Range">0 100</field>
         <field name="Units">1/s</field>
       </param>
-      <param humanName="YR_MAX" name="YR_MAX" documentation="bound on the yaw-rate reference r_ref. Default 0.3 (the practical preset)" user="Standard">
+      <param humanName="bound on the yaw-rate reference r_ref" name="YR_MAX" documentation="bound on the yaw-rate reference r_ref. Default 0.3 (the practical preset)" user="Standard">
         <field name="Range">0.001 10</field>
         <field name="Units">rad/s</field>
       </param>
-      <param humanName="YR_LAM" name="YR_LAM" documentation="yaw-rate sliding surface s_r = e_r + YR_LAM * int(e_r). Default 1 (the practical preset)" user="Standard">
+      <param humanName="yaw-rate sliding surface s_r = e_r + YR_LAM * int(e_r)" name="YR_LAM" documentation="yaw-rate sliding surface s_r = e_r + YR_LAM * int(e_r). Default 1 (the practical preset)" user="Standard">
         <field name="Range">0 100</field>
         <field name="Units">1/s</field>
       </param>
-      <param humanName="YR_ETA" name="YR_ETA" documentation="yaw-rate switching gain. Default 2000000 (the practical preset)" user="Standard">
+      <param humanName="yaw-rate switching gain" name="YR_ETA" documentation="yaw-rate switching gain. Default 2000000 (the practical preset)" user="Standard">
         <field name="Range">0 1000000000000</field>
         <field name="Units">N.m</field>
       </param>
-      <param humanName="YR_PHI" name="YR_PHI" documentation="yaw-rate boundary-layer width (used when SW_FN = sat). Default 0.02 (the practical preset)" user="Standard">
+      <param humanName="yaw-rate boundary-layer width (used when SW_FN = sat)" name="YR_PHI" documentation="yaw-rate boundary-layer width (used when SW_FN = sat). Default 0.02 (the practical preset)" user="Standard">
         <field name="Range">1e-06 10</field>
         <field name="Units">rad/s</field>
       </param>
-      <param humanName="TAU_U_MAX_N" name="TAU_U_MAX_N" documentation="surge thrust limit |tau_u| (inf: unlimited, as the paper). Default 200000 (the practical preset)" user="Standard">
+      <param humanName="surge thrust limit |tau_u| (inf" name="TAU_U_MAX_N" documentation="surge thrust limit |tau_u| (inf: unlimited, as the paper). Default 200000 (the practical preset)" user="Standard">
         <field name="Units">N</field>
       </param>
-      <param humanName="TAU_R_MAX_NM" name="TAU_R_MAX_NM" documentation="yaw moment limit |tau_r| (inf: unlimited, as the paper). Default 10000000 (the practical preset)" user="Standard">
+      <param humanName="yaw moment limit |tau_r| (inf" name="TAU_R_MAX_NM" documentation="yaw moment limit |tau_r| (inf: unlimited, as the paper). Default 10000000 (the practical preset)" user="Standard">
         <field name="Units">N.m</field>
       </param>
-      <param humanName="MDL_M11" name="MDL_M11" documentation="m11: surge mass incl. added mass. Default 120000" user="Standard">
+      <param humanName="m11" name="MDL_M11" documentation="m11: surge mass incl. added mass. Default 120000" user="Standard">
         <field name="Range">1 1000000000</field>
         <field name="Units">kg</field>
       </param>
-      <param humanName="MDL_M22" name="MDL_M22" documentation="m22: sway mass incl. added mass (paper Sec. 5). Default 217900" user="Standard">
+      <param humanName="m22" name="MDL_M22" documentation="m22: sway mass incl. added mass (paper Sec. 5). Default 217900" user="Standard">
         <field name="Range">1 1000000000</field>
         <field name="Units">kg</field>
       </param>
-      <param humanName="MDL_M33" name="MDL_M33" documentation="m33: yaw inertia incl. added inertia. Default 63600000" user="Standard">
+      <param humanName="m33" name="MDL_M33" documentation="m33: yaw inertia incl. added inertia. Default 63600000" user="Standard">
         <field name="Range">1 1000000000000</field>
         <field name="Units">kg.m^2</field>
       </param>
-      <param humanName="MDL_D11" name="MDL_D11" documentation="d11: linear surge damping. Default 21500" user="Standard">
+      <param humanName="d11" name="MDL_D11" documentation="d11: linear surge damping. Default 21500" user="Standard">
         <field name="Range">0 1000000000</field>
         <field name="Units">kg/s</field>
       </param>
-      <param humanName="MDL_D22" name="MDL_D22" documentation="d22: linear sway damping (paper Sec. 5). Default 117000" user="Standard">
+      <param humanName="d22" name="MDL_D22" documentation="d22: linear sway damping (paper Sec. 5). Default 117000" user="Standard">
         <field name="Range">0 1000000000</field>
         <field name="Units">kg/s</field>
       </param>
-      <param humanName="MDL_D33" name="MDL_D33" documentation="d33: linear yaw damping. Default 8020000" user="Standard">
+      <param humanName="d33" name="MDL_D33" documentation="d33: linear yaw damping. Default 8020000" user="Standard">
         <field name="Range">0 1000000000000</field>
         <field name="Units">kg.m^2/s</field>
       </param>
