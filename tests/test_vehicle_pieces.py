@@ -247,3 +247,28 @@ def test_prearm_checks_and_their_results():
     age[0] = 5.0
     s.set("ARMING_CHECK", 0)
     assert pa.failures() == [], "ARMING_CHECK = 0: no checks"
+
+
+def test_mission_flight_reports_each_waypoint_reached_then_completes(tmp_path):
+    from autopilot.geodesy import GeoOrigin
+    from autopilot.mission import MissionItem, MissionState
+    from autopilot.roles import MissionFlight
+
+    p, sink, _ = _protocol(tmp_path)
+    o = GeoOrigin(59.437, 10.479)
+    local = [(40.0, 0.0), (40.0, 60.0), (0.0, 60.0)]
+    p.mission.replace([MissionItem(*o.to_geodetic(x, y)) for x, y in local])
+    f = MissionFlight(p, o, ParamStore(None, {"LEAD_SPEED_MS": 2.0, "LEAD_RADIUS_M": 10.0}))
+    assert f.start(0.0, (0.0, 0.0)) is None and p.mission.state is MissionState.ACTIVE and not f.stale
+    reached, t, end = [], 0.0, None
+    while t < 200.0 and end is None:
+        t += 0.02
+        tgt = f.target(t)
+        reached = [m.seq for m in sink.of("MISSION_ITEM_REACHED")]
+        if tgt is None:
+            end = t
+    assert reached == [1, 2, 3] and p.mission.state is MissionState.COMPLETE
+    assert end == pytest.approx(arrival_times_s([(0.0, 0.0)] + local, 2.0, 10.0)[-1], abs=0.03)
+    assert sink.of("MISSION_CURRENT")[-1].mission_state == MissionState.COMPLETE
+    p.mission.set_current(2)  # the GCS moves the current item: the flight must be rebuilt
+    assert f.stale

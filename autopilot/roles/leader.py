@@ -7,7 +7,8 @@ state) -> station keeping at the control point where the hold began; FOLLOW is n
 mode (refused). Disarmed -> zero command.
 Every entry into AUTO (from another mode, on arming) starts the path from where the control
 point is then: a mission resumes at its current item, LEAD_PATH starts afresh; so do changes of
-LEAD_PATH, LEAD_SPEED_MS, LEAD_HDG_DEG, LEAD_RADIUS_M, LEAD_TURN and a new mission. A mission
+LEAD_PATH, LEAD_SPEED_MS, LEAD_HDG_DEG, LEAD_RADIUS_M, LEAD_TURN, a new mission, and a current
+item set by the GCS (the flight goes there from where the boat is). A mission
 whose last waypoint is passed is complete: the leader switches to HOLD there.
 """
 
@@ -82,7 +83,7 @@ class LeaderRole:
         f = self._flight
         key = tuple(self._store.get(n) for n in PATH_PARAMS)
         if f is not None and f.has_mission:
-            if entering or f.version != f.mission.version or key != self._path_key:
+            if entering or f.stale or key != self._path_key:
                 self._path_key = key
                 why = f.start(now_s, self._cp(own))
                 if why is not None:

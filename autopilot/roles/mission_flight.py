@@ -29,10 +29,17 @@ class MissionFlight:
         self._first_seq = 1
         self._t0 = 0.0
         self.version = -1  # the mission version the path was built from
+        self._current_seen = 0  # mission.current as this flight last left it
 
     @property
     def has_mission(self) -> bool:
         return bool(self.mission.items)
+
+    @property
+    def stale(self) -> bool:
+        """The path no longer matches the mission: new items, or the GCS moved the current item
+        (MISSION_SET_CURRENT, DO_SET_MISSION_CURRENT, MISSION_START from an item)."""
+        return self.version != self.mission.version or self.mission.current != self._current_seen
 
     def start(self, now_s: float, cp: tuple[float, float]) -> str | None:
         """Fly from ``cp`` through the waypoints from the current one; a reason when it cannot."""
@@ -49,7 +56,7 @@ class MissionFlight:
         except ValueError as exc:
             return f"{exc}"
         self._arrivals = arrival_times_s(pts, speed, radius)
-        self._first_seq, self._t0 = m.current, now_s
+        self._first_seq, self._t0, self._current_seen = m.current, now_s, m.current
         self.protocol.state_changed(MissionState.ACTIVE)
         return None
 
@@ -64,6 +71,7 @@ class MissionFlight:
                 m.state = MissionState.COMPLETE
             else:
                 m.current = seq + 1
+            self._current_seen = m.current
             self.protocol.reached(seq)
         if m.state is MissionState.COMPLETE:
             return None
