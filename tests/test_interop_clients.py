@@ -70,10 +70,11 @@ def _mavsdk(port: int, scenario: str, timeout_s: float = 150) -> dict:
 def test_mavsdk_modes_params_health_arming_against_a_live_swarm(tmp_path):
     with live_swarm(tmp_path, 24000) as gport:
         r = _mavsdk(gport, "swarm")
-    assert r["autopilot"].endswith("2") or "ArduPilot" in r["autopilot"], json.dumps(r)  # MAVSDK sees ArduPilot
+    print(json.dumps(r))
+    assert r["autopilot"] == "ARDUPILOT", json.dumps(r)  # MAVSDK takes the vessel for ArduPilot
     # telemetry.health(): the standard "wait until healthy" loop ends
     assert r["health"] == {"global": True, "home": True, "armable": True}, json.dumps(r)
-    assert r["gps_fix"] in ("6", "RTK_FIXED", "FixType.RTK_FIXED"), json.dumps(r)  # the plant is RTK-grade truth
+    assert r["gps_fix"] == "RTK_FIXED", json.dumps(r)  # the plant is RTK-grade truth (state.fix_type)
     assert r["battery"]["v"] > 500 and 90 <= r["battery"]["pct"] <= 100, json.dumps(r)  # the SITL pack, not 0 V
     # the real mode, by name; the swarm's follower armed itself once its checks passed
     assert r["armed_at_start"] and r["mode_follow"] == "FOLLOW_ME", json.dumps(r)
@@ -84,6 +85,8 @@ def test_mavsdk_modes_params_health_arming_against_a_live_swarm(tmp_path):
     assert r["hold"] == "SUCCESS" and r["mode_after_hold"] == "HOLD", json.dumps(r)
     assert r["rtl"] == "UNSUPPORTED" and r["land"] == "UNSUPPORTED" and r["mode_after_rtl"] == "HOLD", json.dumps(r)
     assert r["disarm"] == "SUCCESS" and r["armed_after_disarm"] is False and r["arm"] == "SUCCESS", json.dumps(r)
+    # arming refused by the pre-arm check "no leader fix" (MAV_RESULT_TEMPORARILY_REJECTED)
+    assert r["arm_no_leader"] == "COMMAND_DENIED" and r["armed_after_refusal"] is False, json.dumps(r)
     assert r["mission_upload_follower"] == "UNSUPPORTED", json.dumps(r)  # a follower flies no missions
     # the virtual leader refuses what it cannot honour, and keeps moving
     assert r["relay_mode"] == "MISSION" and r["relay_hold"] == "UNSUPPORTED" and r["relay_disarm"] == "UNSUPPORTED", json.dumps(r)

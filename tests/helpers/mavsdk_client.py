@@ -56,8 +56,8 @@ def swarm(sdk) -> dict:
     out["health"] = {"global": h.is_global_position_ok, "home": h.is_home_position_ok, "armable": h.is_armable}
     out["armed_at_start"] = bool(_wait(tel.armed, 20))
     out["mode_follow"] = tel.flight_mode().name
-    out["autopilot"] = str(fol.autopilot_type())
-    out["gps_fix"] = str(tel.gps_info().fix_type)
+    out["autopilot"] = fol.autopilot_type().name
+    out["gps_fix"] = getattr(tel.gps_info().fix_type, "name", str(tel.gps_info().fix_type))
     b = tel.battery()
     out["battery"] = {"v": b.voltage_v, "pct": b.remaining_percent}
     out["foll_sysid"] = prm.get_param_int("FOLL_SYSID")
@@ -74,6 +74,12 @@ def swarm(sdk) -> dict:
     out["land"] = _try(act.land)
     out["disarm"] = _try(act.disarm)
     out["armed_after_disarm"] = bool(_wait(lambda: not tel.armed(), 5)) and tel.armed()
+    prm.set_param_int("FOLL_SYSID", 9)  # a leader nobody hears: the pre-arm check must refuse
+    time.sleep(0.5)
+    out["arm_no_leader"] = _try(act.arm)
+    out["armed_after_refusal"] = tel.armed()
+    prm.set_param_int("FOLL_SYSID", 1)
+    time.sleep(1.0)
     out["arm"] = _try(act.arm)
     out["mission_upload_follower"] = _try(Mission(fol).upload_mission,
                                           MissionPlan([MissionItem(59.4371, 10.4791, 0.0, float("nan"), True)]))
