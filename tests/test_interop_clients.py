@@ -11,7 +11,6 @@ import subprocess
 import sys
 import time
 from contextlib import contextmanager
-from pathlib import Path
 
 from autopilot.param_store import ALL_PARAMS
 from conftest import ROOT
