@@ -22,10 +22,11 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def _wait_line(proc: subprocess.Popen, word: str, timeout_s: float) -> None:
+def _wait_line(proc: subprocess.Popen, word: str, timeout_s: float, stream: str = "stdout") -> None:
+    """Read proc's stdout (or stderr) until a line holds word; the lines read are consumed."""
     end = time.monotonic() + timeout_s
     while time.monotonic() < end:
-        line = proc.stdout.readline()
+        line = getattr(proc, stream).readline()
         if word in line:
             return
         if not line and proc.poll() is not None:

@@ -11,9 +11,10 @@ import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mav
 
+from autopilot.leader_input import LOCKSTEP_WAIT_S
 from autopilot.param_store import ALL_PARAMS
 from conftest import cli
-from plantproc import free_port, start_plant, stop
+from plantproc import _wait_line, free_port, start_plant, stop
 from sitl_plant.metrics import run_metrics
 from sitl_plant.scenario import resolve
 from sitl_plant.study.simulator import simulate
@@ -49,9 +50,12 @@ def test_leader_lost_failsafe_then_resume(tmp_path):
     leader = start_autopilot(cfgs[1])
     followers = [start_autopilot(cfgs[v]) for v in (2, 3)]
     try:
-        time.sleep(2.0)
+        for f in followers:  # the leader must have been heard, or its loss is only "waiting"
+            _wait_line(f, "leader heard", 60, stream="stderr")
         stop(leader, signal.SIGKILL)
-        time.sleep(1.5)
+        # a lockstep follower waits LOCKSTEP_WAIT_S (wall) for a silent leader before the sim moves
+        # on; the leader must stay away past that and past FS_LEAD_TMO_S of sim time
+        time.sleep(LOCKSTEP_WAIT_S + 2.0)
         leader = start_autopilot(cfgs[1])
         _, err = plant.communicate(timeout=180)
     finally:
