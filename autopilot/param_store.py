@@ -108,9 +108,9 @@ ALL_PARAMS: tuple[ParamSpec, ...] = PARAM_TABLE + VEHICLE_PARAM_TABLE
 # straight-line gains. The control table's own defaults are the law as printed. A test checks
 # that the scenarios' [presets.practical] tables agree with this.
 PRACTICAL_DEFAULTS: dict[str, Any] = {
-    "YAW_MODE": "cp_rate", "SW_FN": "sat", "DIST_FF": 0, "CP_OFFSET_M": 10.0, "DERIV_TAU_S": 0.1,
-    "SMC_ETA1": 20000.0, "SMC_PHI1": 0.5, "U_REF_MIN_MS": 0.0, "U_REF_MAX_MS": 8.0,
-    "YR_MAX": 0.3, "YR_LAM": 1.0, "YR_ETA": 2e6, "YR_PHI": 0.02,
+    "YAW_MODE": "cp_rate", "SW_FN": "sat", "DIST_FF": 0, "FF_MODE": "geometry", "CP_OFFSET_M": 10.0,
+    "K_PER_D": 0.15, "DERIV_TAU_S": 0.1, "SMC_LAM1": 2.0, "SMC_ETA1": 20000.0, "SMC_PHI1": 0.5,
+    "U_REF_MIN_MS": 0.0, "U_REF_MAX_MS": 2.9, "YR_MAX": 0.5, "YR_LAM": 1.0, "YR_ETA": 2e6, "YR_PHI": 0.02,
     "TAU_U_MAX_N": 2e5, "TAU_R_MAX_NM": 1e7,
 }
 _BY_NAME = {p.name: p for p in ALL_PARAMS}

@@ -3,7 +3,9 @@
 Distance and angle are those of the follower's control point P seen from the leader, the angle
 relative to the leader's heading. settle = first time after which |l - l_d| < 0.5 m (angle:
 < 0.05 rad) holds to the end (None if never); RMS over the last 20 s; tv = total variation of the
-command sequence; peaks are absolute values.
+command sequence; peaks are absolute values. A scenario run also gets its verdict (diverged,
+converged, bounded, too short) and the implausible flag from the scenario's [verdict] bounds
+(sitl_plant/verdict.py); the settle threshold and the RMS window are then that table's.
 """
 
 from __future__ import annotations
@@ -13,6 +15,8 @@ import math
 import numpy as np
 
 from autopilot.control.geometry import wrap_pi
+
+from sitl_plant.verdict import implausible, steadiness, verdict
 
 SETTLE_DIST_M = 0.5
 SETTLE_ANGLE_RAD = 0.05
@@ -32,17 +36,18 @@ def _f(x) -> float | None:
     return x if math.isfinite(x) else None
 
 
-def vessel_metrics(t, dist_m, angle_rad, dist_d_m, angle_d_rad, state, tau) -> dict:
+def vessel_metrics(t, dist_m, angle_rad, dist_d_m, angle_d_rad, state, tau, settle_dist_m: float = SETTLE_DIST_M,
+                   window_s: float = RMS_WINDOW_S) -> dict:
     e_l = np.abs(dist_m - dist_d_m)
     e_a = np.abs(np.array([wrap_pi(a - angle_d_rad) for a in angle_rad]))
-    window = t >= (t[-1] - RMS_WINDOW_S) if len(t) else np.zeros(0, bool)
+    window = t >= (t[-1] - window_s) if len(t) else np.zeros(0, bool)
     return {
         "peak_u": _f(np.max(np.abs(state[:, 3]))),
         "peak_v": _f(np.max(np.abs(state[:, 4]))),
         "peak_r": _f(np.max(np.abs(state[:, 5]))),
         "peak_tau_u": _f(np.max(np.abs(tau[:, 0]))),
         "peak_tau_r": _f(np.max(np.abs(tau[:, 1]))),
-        "settle_distance_s": settle_time(t, e_l, SETTLE_DIST_M),
+        "settle_distance_s": settle_time(t, e_l, settle_dist_m),
         "settle_angle_s": settle_time(t, e_a, SETTLE_ANGLE_RAD),
         "rms_distance_m": _f(np.sqrt(np.mean(e_l[window] ** 2))),
         "rms_angle_rad": _f(np.sqrt(np.mean(e_a[window] ** 2))),
@@ -52,10 +57,11 @@ def vessel_metrics(t, dist_m, angle_rad, dist_d_m, angle_d_rad, state, tau) -> d
 
 
 def run_metrics(res, scn, controller_label: str) -> dict:
+    b = scn.verdict
     out = {
         "scenario": res.scenario,
         "controller": controller_label,
-        "stable": bool(res.stable),
+        "stable": bool(res.stable),  # = not diverged
         "control_rate_hz": scn.control_rate_hz,
         "duration_s": scn.duration_s,
         "vessels": {},
@@ -64,22 +70,34 @@ def run_metrics(res, scn, controller_label: str) -> dict:
         out["failure"] = res.failure
         out["failure_time_s"] = res.failure_time_s
     if len(res.t_s) < 2:
+        out["verdict"], out["implausible"] = verdict(not res.stable, scn.duration_s, [], b), []
         return out
     out["references"] = {}
+    steady, flags = [], []
     for i, fs in enumerate(scn.followers):
         v = vessel_metrics(
             res.t_s, res.status["dist_m"][:, i], res.status["angle_rad"][:, i],
             fs.geometry.dist_m, fs.geometry.angle_rad, res.state[:, i, :], res.tau[:, i, :],
+            b.settle_dist_m, b.window_s,
         )
+        st = steadiness(res.t_s, res.status["dist_m"][:, i] - fs.geometry.dist_m, b)
+        v.update(trend_distance_m=_f(st["trend_m"]), steady=st["steady"])
+        steady.append(st)
+        flags += [f"{fs.vessel_id}: {x}" for x in implausible(v, b)]
         out["vessels"][str(fs.vessel_id)] = v
         out["references"][str(fs.vessel_id)] = {
             # virtual-velocity peaks: the "speed jump" is a property of the reference
             "peak_gamma_u": _f(np.nanmax(np.abs(res.status["gamma_u_ms"][:, i]))),
             "peak_gamma_v": _f(np.nanmax(np.abs(res.status["gamma_v_ms"][:, i]))),
+            # signed extreme of the hull's surge speed (the speed jump as the boat feels it)
+            "extreme_u": _f(res.state[int(np.argmax(np.abs(res.state[:, i, 3]))), i, 3]),
+            "extreme_gamma_u": _f(res.status["gamma_u_ms"][int(np.nanargmax(np.abs(res.status["gamma_u_ms"][:, i]))), i]),
             # chatter index: total variation / (2 x peak) = number of full peak-to-peak swings
             "chatter_tau_u": _chatter(v["tv_tau_u"], v["peak_tau_u"]),
             "chatter_tau_r": _chatter(v["tv_tau_r"], v["peak_tau_r"]),
         }
+    out["verdict"] = verdict(not res.stable, scn.duration_s, steady, b)
+    out["implausible"] = flags
     return out
 
 

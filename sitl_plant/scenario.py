@@ -28,6 +28,7 @@ from sitl_plant.physics.environment import SCHEMA as ENV_SCHEMA
 from sitl_plant.physics.environment import VesselGeometry, build_loads
 from sitl_plant.physics.environment import validate as validate_environment
 from sitl_plant.physics.hull import HULL_PRESETS, HullParams
+from sitl_plant.verdict import VerdictBounds, VerdictError
 from autopilot.paths import Circle, StraightLine, Waypoints
 
 
@@ -77,6 +78,7 @@ class Scenario:
     followers: tuple[FollowerSpec, ...]
     controller: ControllerParams
     plant: dict  # [plant] section: state rate, command timeout, lockstep timeout, geodetic origin
+    verdict: VerdictBounds  # [verdict] section: what counts as diverged, implausible, converged
     raw: dict  # the fully resolved document (for logs and reports)
 
     @property
@@ -197,7 +199,7 @@ def build(doc: dict) -> Scenario:
     raw = copy.deepcopy(doc)
     top = {k: v for k, v in doc.items() if not isinstance(v, (dict, list))}
     _check(top, _SCHEMA[""], "scenario", extra={"preset"})
-    for section in ("vessel", "physics", "control", "disturbance", "plant", "leader"):
+    for section in ("vessel", "physics", "control", "disturbance", "plant", "leader", "verdict"):
         if not isinstance(doc.get(section), dict):
             raise ScenarioError(f"scenario: missing section [{section}]")
     for section in ("vessel", "physics", "control", "disturbance", "plant"):
@@ -222,13 +224,17 @@ def build(doc: dict) -> Scenario:
     path = _leader_path(lead, path_kind)
     followers = _followers(doc.get("followers"), int(lead["id"]))
     params = _controller(doc.get("controller"))
+    try:
+        bounds = VerdictBounds.from_table(doc["verdict"])
+    except VerdictError as exc:
+        raise ScenarioError(str(exc)) from None
     return Scenario(
         name=str(doc["name"]), description=str(doc["description"]), duration_s=float(doc["duration_s"]),
         hull_preset=hp, hull=HULL_PRESETS[hp], physics_step_s=step, control_rate_hz=rate,
         disturbance_model=model, disturbance_amplitude_n=float(doc["disturbance"]["amplitude_n"]),
         geometry=geometry, environment={k: dict(v) for k, v in env.items()},
         leader_id=int(lead["id"]), leader_path=path, followers=followers, controller=params,
-        plant={k: float(v) for k, v in doc["plant"].items()}, raw=raw,
+        plant={k: float(v) for k, v in doc["plant"].items()}, verdict=bounds, raw=raw,
     )
 
 

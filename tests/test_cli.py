@@ -58,4 +58,11 @@ def test_reproduce_quick_writes_report(tmp_path):
     results = json.loads((tmp_path / "all_metrics.json").read_text())
     assert len(results) > 50
     prac = [r for r in results if r["tag"].get("section") == "main" and r["tag"]["ctrl"] == "practical"]
-    assert len(prac) == 2 and all(r["stable"] for r in prac)
+    assert len(prac) == 2 and all(r["verdict"] == "converged" for r in prac)
+    assert all(v["rms_distance_m"] <= 0.01 for r in prac for v in r["vessels"].values())
+    # --quick runs are long enough to judge: every verdict is one of the four, none "too short"
+    assert {r["verdict"] for r in results} <= {"converged", "bounded", "diverged"}
+    ff = {r["tag"]["value"]: r for r in results if r["tag"].get("section") == "psweep"
+          and r["tag"]["param"] == "ff_mode" and r["tag"]["scn"] == "paper-circle"}
+    assert max(v["rms_distance_m"] for v in ff["printed"]["vessels"].values()) > 0.1  # the bias, visible
+    assert "implausible" in report and "bounded" in report

@@ -88,7 +88,7 @@ def test_scenario_practical_presets_match_the_autopilot_defaults():
     store = ParamStore(None)
     for name in ("paper-line", "paper-circle"):
         prac = resolve(name, "practical").controller
-        for key in ("yaw_mode", "sw_fn", "dist_ff", "cp_offset_m", "deriv_tau_s", "smc_eta1", "smc_phi1",
+        for key in ("yaw_mode", "sw_fn", "dist_ff", "ff_mode", "cp_offset_m", "k_per_d", "deriv_tau_s", "smc_lam1", "smc_eta1", "smc_phi1",
                     "u_ref_min_ms", "u_ref_max_ms", "yr_max", "yr_lam", "yr_eta", "yr_phi", "tau_u_max_n",
                     "tau_r_max_nm"):
             assert getattr(prac, key) == store.get(key), (name, key)

@@ -6,6 +6,7 @@ from .params import (
     PARAM_TABLE,
     ControllerParams,
     DynamicLaw,
+    FeedForward,
     ParamError,
     ParamSpec,
     ShuntDisc,
@@ -17,6 +18,6 @@ from .params import (
 __all__ = [
     "Command", "ControllerStatus", "Disturbance", "FormationController", "NO_DISTURBANCE",
     "FormationErrors", "Geometry", "VesselState", "formation_errors", "slot_position", "wrap_pi",
-    "PARAM_TABLE", "ControllerParams", "DynamicLaw", "ParamError", "ParamSpec", "ShuntDisc",
+    "PARAM_TABLE", "ControllerParams", "DynamicLaw", "FeedForward", "ParamError", "ParamSpec", "ShuntDisc",
     "SwitchFn", "VirtualLaw", "YawMode",
 ]

@@ -23,7 +23,7 @@ from .backstepping import backstepping_surge, backstepping_yaw
 from .derivative import DirtyDerivative
 from .geometry import FormationErrors, Geometry, VesselState, formation_errors
 from .limits import clamp, integrate_conditionally
-from .params import ControllerParams, DynamicLaw, SwitchFn, VirtualLaw, YawMode
+from .params import ControllerParams, DynamicLaw, FeedForward, SwitchFn, VirtualLaw, YawMode
 from .shunting import shunting_step
 from .sliding_mode import (
     HullModel,
@@ -194,7 +194,9 @@ class FormationController:
             vx = shunting_step(self.v_x, err.e_x_m, p.sh_a1, p.sh_b1, p.sh_d1, dt, p.sh_disc)  # (16)
             vy = shunting_step(self.v_y, err.e_y_m, p.sh_a2, p.sh_b2, p.sh_d2, dt, p.sh_disc)
             vp = shunting_step(self.v_psi, err.e_psi_rad, p.sh_a3, p.sh_b3, p.sh_d3, dt, p.sh_disc)
-            g_u, g_v, g_r = bioinspired_velocity(err, vx, vy, vp, leader, r, geom, d, p.k, p.k3, p.vl_sign)  # (17)
+            k = p.k_per_d * d if p.k_per_d > 0.0 else p.k
+            ff = err.e_psi_rad if p.ff_mode == FeedForward.GEOMETRY else None
+            g_u, g_v, g_r = bioinspired_velocity(err, vx, vy, vp, leader, r, geom, d, k, p.k3, p.vl_sign, ff)  # (17)
         else:
             vx, vy, vp = err.e_x_m, err.e_y_m, err.e_psi_rad
             g_u, g_v, g_r = backstepping_velocity(err, leader, r, geom, d, p.k1, p.k2, p.k3, p.vl_sign)  # (12)

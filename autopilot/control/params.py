@@ -53,6 +53,23 @@ class YawMode(enum.IntEnum):
     CP_RATE = 1
 
 
+class FeedForward(enum.IntEnum):
+    """Which heading error rotates the leader-velocity feed-forward of (17).
+
+    PRINTED:  as (17) prints: V_psi in the cos/sin of the leader's velocity and in the lever term
+              of Gamma_v, e_psi in the lever term of Gamma_u.
+    GEOMETRY: e_psi in every feed-forward term, as the kinematics (9) require. At the slot the
+              feedback terms k V_x, k V_y vanish, so Gamma must equal the slot's own velocity in the
+              follower frame, which is the leader's velocity rotated by the *actual* heading error.
+              On a turn the hull crabs (e_psi != 0 at the slot) while V_psi is a shunted copy
+              of e_psi (|V_psi| < |e_psi|): PRINTED then leaves a steady offset (0.24 m on the
+              paper circle), GEOMETRY none.
+    """
+
+    PRINTED = 0
+    GEOMETRY = 1
+
+
 class SwitchFn(enum.IntEnum):
     """Switching function of the sliding-mode reaching terms (21), (29)."""
 
@@ -145,6 +162,7 @@ PARAM_TABLE: tuple[ParamSpec, ...] = (
     _e("VIRTUAL", VirtualLaw, VirtualLaw.BIOINSPIRED, "virtual velocity law: bioinspired (17) or backstepping (12)"),
     _e("DYNAMIC", DynamicLaw, DynamicLaw.SMC, "dynamic controller: smc (18)-(30) or backstepping (31)-(32)"),
     _e("YAW_MODE", YawMode, YawMode.PRINTED, "yaw channel: printed law, or cp_rate (yaw-rate reference from the control-point lateral row)"),
+    _e("FF_MODE", FeedForward, FeedForward.PRINTED, "heading error in the leader-velocity feed-forward of (17): printed (V_psi) or geometry (e_psi, no bias on curves)"),
     _e("SW_FN", SwitchFn, SwitchFn.SGN, "switching function of (21),(29) and the yaw-rate loop: sgn (printed) or sat(s/phi)"),
     _e("SH_DISC", ShuntDisc, ShuntDisc.EXACT, "shunting discretisation: exact ZOH solution or forward Euler + clip"),
     # --- disputed signs (CONTROL_LAW.md, 'Signs') -------------------------------------------
@@ -157,7 +175,8 @@ PARAM_TABLE: tuple[ParamSpec, ...] = (
     _f("K1", 3.0, "1/s", 0.0, 100.0, "k1: backstepping surge-error gain, eq. (12)"),
     _f("K2", 3.0, "1/s", 0.0, 100.0, "k2: backstepping sway-error gain, eq. (12)"),
     _f("K3", 3.0, "1/s", 0.0, 100.0, "k3: heading-error gain in r_d / Gamma_r, eqs. (12),(17)"),
-    _f("K", 3.0, "1/s", 0.0, 100.0, "k: bioinspired gain on V_x, V_y, eq. (17)"),
+    _f("K", 3.0, "1/s", 0.0, 100.0, "k: bioinspired gain on V_x, V_y, eq. (17) (used when K_PER_D = 0)"),
+    _f("K_PER_D", 0.0, "1/(m.s)", 0.0, 10.0, "k scaled to the control-point offset: k = K_PER_D * CP_OFFSET_M when > 0 (keeps the yaw-rate loop gain k/d fixed as d changes); 0 = use K"),
     # --- shunting model (14)-(16) -----------------------------------------------------------
     _f("SH_A1", 4.0, "1/s", 0.0, 1000.0, "A1: passive decay of V_x, eq. (16)"),
     _f("SH_B1", 6.0, "m", 0.0, 1000.0, "B1: upper bound of V_x"),

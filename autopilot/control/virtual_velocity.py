@@ -55,16 +55,22 @@ def bioinspired_velocity(
     k: float,
     k3: float,
     vl_sign: int,
+    ff_psi_rad: float | None = None,
 ) -> tuple[float, float, float]:
-    """eq. (17), as printed: the lever term of Gamma_u uses e_psi, that of Gamma_v uses V_psi."""
-    cv, sv = math.cos(vpsi), math.sin(vpsi)
+    """eq. (17). ``ff_psi_rad`` None: as printed, the lever term of Gamma_u uses e_psi, the
+    leader-velocity rotation and the lever term of Gamma_v use V_psi. Otherwise every
+    feed-forward term uses ff_psi_rad (FeedForward.GEOMETRY passes e_psi); the feedback terms
+    k V_x, k V_y and Gamma_r = r_L + k3 V_psi are the bioinspired ones either way."""
+    ff_u = err.e_psi_rad if ff_psi_rad is None else ff_psi_rad
+    ff_v = vpsi if ff_psi_rad is None else ff_psi_rad
+    cv, sv = math.cos(ff_v), math.sin(ff_v)
     g_u = (
         k * vx + leader.u_ms * cv - leader.v_ms * sv + vy * r_f
-        - geom.dist_m * leader.r_rads * math.sin(geom.angle_rad + err.e_psi_rad) + err.mu1_ms
+        - geom.dist_m * leader.r_rads * math.sin(geom.angle_rad + ff_u) + err.mu1_ms
     )
     g_v = (
         k * vy - vx * r_f + leader.u_ms * sv + vl_sign * leader.v_ms * cv - offset_m * r_f
-        + geom.dist_m * leader.r_rads * math.cos(geom.angle_rad + vpsi) + err.mu2_ms
+        + geom.dist_m * leader.r_rads * math.cos(geom.angle_rad + ff_v) + err.mu2_ms
     )
     g_r = leader.r_rads + k3 * vpsi
     return g_u, g_v, g_r

@@ -113,6 +113,12 @@
           <value code="1">cp_rate</value>
         </values>
       </param>
+      <param humanName="heading error in the leader-velocity feed-forward of (17)" name="FF_MODE" documentation="heading error in the leader-velocity feed-forward of (17): printed (V_psi) or geometry (e_psi, no bias on curves). Default 1 (the practical preset)" user="Standard">
+        <values>
+          <value code="0">printed</value>
+          <value code="1">geometry</value>
+        </values>
+      </param>
       <param humanName="switching function of (21),(29) and the yaw-rate loop" name="SW_FN" documentation="switching function of (21),(29) and the yaw-rate loop: sgn (printed) or sat(s/phi). Default 1 (the practical preset)" user="Standard">
         <values>
           <value code="0">sgn</value>
@@ -153,9 +159,13 @@
         <field name="Range">0 100</field>
         <field name="Units">1/s</field>
       </param>
-      <param humanName="k" name="K" documentation="k: bioinspired gain on V_x, V_y, eq. (17). Default 3" user="Standard">
+      <param humanName="k" name="K" documentation="k: bioinspired gain on V_x, V_y, eq. (17) (used when K_PER_D = 0). Default 3" user="Standard">
         <field name="Range">0 100</field>
         <field name="Units">1/s</field>
+      </param>
+      <param humanName="k scaled to the control-point offset" name="K_PER_D" documentation="k scaled to the control-point offset: k = K_PER_D * CP_OFFSET_M when &gt; 0 (keeps the yaw-rate loop gain k/d fixed as d changes); 0 = use K. Default 0.15 (the practical preset)" user="Standard">
+        <field name="Range">0 10</field>
+        <field name="Units">1/(m.s)</field>
       </param>
       <param humanName="A1" name="SH_A1" documentation="A1: passive decay of V_x, eq. (16). Default 4" user="Standard">
         <field name="Range">0 1000</field>
@@ -193,7 +203,7 @@
         <field name="Range">0 1000</field>
         <field name="Units">rad</field>
       </param>
-      <param humanName="upper clamp on the surge reference Gamma_u (inf" name="U_REF_MAX_MS" documentation="upper clamp on the surge reference Gamma_u (inf: none). Default 8 (the practical preset)" user="Standard">
+      <param humanName="upper clamp on the surge reference Gamma_u (inf" name="U_REF_MAX_MS" documentation="upper clamp on the surge reference Gamma_u (inf: none). Default 2.9 (the practical preset)" user="Standard">
         <field name="Units">m/s</field>
       </param>
       <param humanName="lower clamp on the surge reference Gamma_u (-inf" name="U_REF_MIN_MS" documentation="lower clamp on the surge reference Gamma_u (-inf: none). Default 0 (the practical preset)" user="Standard">
@@ -203,7 +213,7 @@
         <field name="Range">0 10</field>
         <field name="Units">s</field>
       </param>
-      <param humanName="lambda1" name="SMC_LAM1" documentation="lambda1: surge sliding surface, eq. (18). Default 1" user="Standard">
+      <param humanName="lambda1" name="SMC_LAM1" documentation="lambda1: surge sliding surface, eq. (18). Default 2 (the practical preset)" user="Standard">
         <field name="Range">0 100</field>
         <field name="Units">1/s</field>
       </param>
@@ -243,7 +253,7 @@
         <field name="Range">0 100</field>
         <field name="Units">1/s</field>
       </param>
-      <param humanName="bound on the yaw-rate reference r_ref" name="YR_MAX" documentation="bound on the yaw-rate reference r_ref. Default 0.3 (the practical preset)" user="Standard">
+      <param humanName="bound on the yaw-rate reference r_ref" name="YR_MAX" documentation="bound on the yaw-rate reference r_ref. Default 0.5 (the practical preset)" user="Standard">
         <field name="Range">0.001 10</field>
         <field name="Units">rad/s</field>
       </param>

@@ -29,11 +29,13 @@ FINE_STEP = ("physics.step_s=0.001",)  # divides every control period of the rat
 # single run can be stable by luck (a 1e-7 m nudge flips it at 500 Hz).
 PERTURB_M = (0.0, 1e-6, 1e-3)
 BATCH_SIZE = 50
+# --quick: runs long enough for the 20 s judging window after the transient ([verdict] window_s)
+QUICK_DURATION_S = 40.0
 
 
 def make_plan(out: Path, quick: bool) -> list[Job]:
     """Every run of the reproduction, scenario by scenario, section by section."""
-    dur = ("duration_s=20",) if quick else ()
+    dur = (f"duration_s={QUICK_DURATION_S:g}",) if quick else ()
     jobs: list[Job] = []
     for scn in SCENARIOS:
         for section in (_main_jobs, _rate_jobs, _sweep_jobs, _practical_sweep_jobs, _step_jobs, _jump_jobs, _batch_jobs):
@@ -56,7 +58,7 @@ def _rate_jobs(scn: str, out: Path, quick: bool, dur: tuple) -> list[Job]:
     for key, (_, sets) in list(CONTROLLERS.items()) + [("practical", ("", ()))]:
         preset = "practical" if key == "practical" else "paper"
         for hz in (50, 500) if quick else RATES_HZ:
-            for eps in PERTURB_M[: 2 if quick else None]:
+            for eps in PERTURB_M[: 1 if quick else None]:
                 jobs.append(Job(scn, preset, sets + FINE_STEP + (f"control.rate_hz={hz}",) + _nudge(scn, eps) + dur,
                                 None, False, {"section": "rate", "scn": scn, "ctrl": key, "value": hz, "eps": eps}))
     return jobs
@@ -65,10 +67,10 @@ def _rate_jobs(scn: str, out: Path, quick: bool, dur: tuple) -> list[Job]:
 def _sweep_jobs(scn: str, out: Path, quick: bool, dur: tuple) -> list[Job]:
     """The printed law, one open choice or disputed sign at a time."""
     sweeps = {
-        "cp_offset_m": ("controller.cp_offset_m", (2.0, 5.0, 10.0, 20.0)),
+        "cp_offset_m": ("controller.cp_offset_m", (2.0, 4.0, 5.0, 8.0, 10.0, 20.0)),
         "leader_speed_ms": ("leader.speed_ms", (1.0, 2.0, 3.0)),
         "uf_min_ms": ("controller.uf_min_ms", (0.1, 0.5, 2.0)),
-        "deriv_tau_s": ("controller.deriv_tau_s", (0.0, 0.05, 0.3, 1.0)),
+        "deriv_tau_s": ("controller.deriv_tau_s", (0.0, 0.05, 0.2, 0.3, 1.0)),
         "sw_fn": ("controller.sw_fn", ("sgn", "sat")),
         "kv_sign": ("controller.kv_sign", (1, -1)),
         "sw2_sign": ("controller.sw2_sign", (-1, 1)),
@@ -82,14 +84,17 @@ def _sweep_jobs(scn: str, out: Path, quick: bool, dur: tuple) -> list[Job]:
 
 def _practical_sweep_jobs(scn: str, out: Path, quick: bool, dur: tuple) -> list[Job]:
     sweeps = {
-        "cp_offset_m": ("controller.cp_offset_m", (5.0, 10.0, 20.0)),
-        "leader_speed_ms": ("leader.speed_ms", (1.0, 2.0, 3.0)),
+        "cp_offset_m": ("controller.cp_offset_m", (2.0, 4.0, 6.0, 8.0, 10.0)),
+        "ff_mode": ("controller.ff_mode", ("printed", "geometry")),
+        "leader_speed_ms": ("leader.speed_ms", (1.0, 2.0, 2.5)),
         "deriv_tau_s": ("controller.deriv_tau_s", (0.0, 0.1, 0.5)),
-        "yr_max": ("controller.yr_max", (0.1, 0.3, 0.6)),
+        "yr_max": ("controller.yr_max", (0.3, 0.5, 0.8)),
     }
+    if quick:  # the two that matter most: the gain rule across d, and the feed-forward's bias
+        sweeps = {k: (f, v[:2]) for k, (f, v) in sweeps.items() if k in ("cp_offset_m", "ff_mode")}
     return [Job(scn, "practical", (f"{field}={val}",) + dur, None, False,
                 {"section": "psweep", "scn": scn, "ctrl": "practical", "param": name, "value": val})
-            for name, (field, values) in sweeps.items() for val in values[: 2 if quick else None]]
+            for name, (field, values) in sweeps.items() for val in values]
 
 
 def _step_jobs(scn: str, out: Path, quick: bool, dur: tuple) -> list[Job]:
@@ -125,7 +130,7 @@ def _batch_jobs(scn: str, out: Path, quick: bool, dur: tuple) -> list[Job]:
     """Seeded random initial poses, the practical yaw law and the printed one side by side."""
     jobs = []
     rng = random.Random(20261213 + SCENARIOS.index(scn))
-    for b in range(4 if quick else BATCH_SIZE):
+    for b in range(2 if quick else BATCH_SIZE):
         pose = _random_pose(scn, rng)
         jobs.append(Job(scn, "practical", pose + dur, None, False,
                         {"section": "batch", "scn": scn, "ctrl": "practical", "value": b}))

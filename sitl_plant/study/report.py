@@ -6,10 +6,9 @@ import datetime as _dt
 from pathlib import Path
 
 from sitl_plant.scenario import resolve
+from sitl_plant.verdict import CONVERGED, DIVERGED
 
-from .plan import CONTROLLERS, PERTURB_M, SCENARIOS
-
-RMS_OK_M = 0.5
+from .plan import CONTROLLERS, PERTURB_M, QUICK_DURATION_S, SCENARIOS
 
 
 def _worst(m: dict, key: str, fn=max):
@@ -22,11 +21,8 @@ def _worst(m: dict, key: str, fn=max):
 
 
 def converged(m: dict) -> bool:
-    """Stable, every follower settles in distance, RMS distance error below 0.5 m."""
-    if not m["stable"] or not m.get("vessels"):
-        return False
-    return all(v["settle_distance_s"] is not None and v["rms_distance_m"] is not None
-               and v["rms_distance_m"] < RMS_OK_M for v in m["vessels"].values())
+    """The run's verdict (sitl_plant/verdict.py) is 'converged'."""
+    return m.get("verdict") == CONVERGED
 
 
 def _n(x, fmt="{:.3g}") -> str:
@@ -40,9 +36,14 @@ def _n(x, fmt="{:.3g}") -> str:
 
 
 def _verdict(m: dict) -> str:
-    if not m["stable"]:
-        return f"**unstable** at {m.get('failure_time_s', 0):.2f} s ({m.get('failure')})"
-    return "converged" if converged(m) else "stable, not settled"
+    """The verdict word, where it failed, and the implausible flag with its reasons."""
+    v = m.get("verdict", "?")
+    text = f"**{DIVERGED}** at {m.get('failure_time_s', 0):.2f} s ({m.get('failure')})" if v == DIVERGED else v
+    flags = m.get("implausible") or []
+    if flags:
+        shown = "; ".join(flags[:2]) + ("; …" if len(flags) > 2 else "")
+        text += f" · *implausible* ({shown})"
+    return text
 
 
 def _row(m: dict) -> list[str]:
@@ -59,6 +60,12 @@ def _row(m: dict) -> list[str]:
             f"chatter τr {_n(ch, '{:.0f}')}"
         )
     return cells
+
+
+def _extreme_ref(m: dict, key: str):
+    """The signed reference value of largest magnitude over the followers."""
+    vals = [r.get(key) for r in m.get("references", {}).values() if r.get(key) is not None]
+    return max(vals, key=abs) if vals else None
 
 
 def _worst_ref(m: dict, key: str):
@@ -98,12 +105,18 @@ def write_report(out: Path, results: list[dict], quick: bool, elapsed_s: float, 
     w(f"Generated {_dt.datetime.now().isoformat(timespec='seconds')} by `usv-sim reproduce --out {out}`"
       f"{' --quick' if quick else ''}: {len(results)} runs, {elapsed_s:.0f} s on {workers} worker(s).\n")
     if quick:
-        w("> **Quick mode**: 20 s runs and few sweep points. Settling and RMS numbers are not comparable "
-          "to the paper's 80 s runs; run without `--quick` for the real report.\n")
+        w(f"> **Quick mode**: {QUICK_DURATION_S:g} s runs (long enough for the 20 s judging window after the "
+          "transient) and few sweep points. Settling and RMS numbers are not comparable to the paper's 80 s runs; "
+          "run without `--quick` for the real report.\n")
     w("Every run below is one `usv-sim run SCENARIO --preset P --set ...` (overrides shown), so each number can "
       "be regenerated alone. Metrics: distance/angle of the follower's control point seen from the leader; "
       "settle = first time after which |l − l_d| < 0.5 m (angle < 0.05 rad) holds to the end; RMS over the last 20 s; "
-      "peaks are absolute; *converged* = stable, every follower settles, RMS distance < 0.5 m; "
+      "peaks are absolute. Verdicts (bounds in each scenario's `[verdict]` table, `sitl_plant/verdict.py`): "
+      "*diverged* = a state non-finite or beyond physically meaningless bounds (|u|, |v| > 1000 m/s, |r| > 1e4 rad/s, "
+      "|x|, |y| > 100 km; the run stops there); *converged* = every follower within 0.5 m of its slot over the whole "
+      "last 20 s and steady there (the error's trend across the window < 1 cm); *bounded* = finite but not settled "
+      "or still drifting; *implausible* = a flag beside any verdict when a peak passes what this hull can do "
+      "(|u| > 10 m/s, |r| > 1 rad/s, |τu| > 2e5 N, |τr| > 1e7 N·m); "
       "*chatter* = total variation of the command / (2 × its peak), the number of full peak-to-peak swings "
       "(≈ 1–10 for a smooth transient, thousands when the sign flips every tick).\n")
 
@@ -181,13 +194,14 @@ def _claims(w, out: Path, results: list[dict]) -> None:
     jumps = _by(results, section="jump")
     if jumps:
         w("")
-        w("  Same dynamic layer under both virtual laws (peak |Γu| is the virtual surge reference, peak u the hull's surge speed):\n")
-        w("  | scenario | dynamic layer | virtual law | result | peak |Γu| (m/s) | peak u (m/s) | peak |Γv| (m/s) |")
+        w("  Same dynamic layer under both virtual laws. Γu is the virtual surge reference, u the hull's surge "
+          "speed; 'extreme' is the signed value of largest magnitude over both followers (negative = astern):\n")
+        w("  | scenario | dynamic layer | virtual law | result | extreme Γu (m/s) | extreme u (m/s) | peak |Γv| (m/s) |")
         w("  |---|---|---|---|---|---|---|")
         for scn in SCENARIOS:
             for r in _by(results, section="jump", scn=scn):
                 w(f"  | {scn} | {r['tag']['value']} | {r['tag']['ctrl']} | {_verdict(r)} | "
-                  f"{_n(_worst_ref(r, 'peak_gamma_u'), '{:.2f}')} | {_n(_worst(r, 'peak_u'), '{:.2f}')} | "
+                  f"{_n(_extreme_ref(r, 'extreme_gamma_u'), '{:+.2f}')} | {_n(_extreme_ref(r, 'extreme_u'), '{:+.2f}')} | "
                   f"{_n(_worst_ref(r, 'peak_gamma_v'), '{:.2f}')} |")
         w("")
         for scn in SCENARIOS:
@@ -196,10 +210,12 @@ def _claims(w, out: Path, results: list[dict]) -> None:
                 k = _one(results, section="jump", scn=scn, ctrl="backstepping", value=dyn)
                 if b and k:
                     gb, gk = _worst_ref(b, "peak_gamma_u"), _worst_ref(k, "peak_gamma_u")
-                    if gb and gk:
-                        w(f"  - {scn}, {dyn}: backstepping reference peaks at {gk:.2f} m/s "
-                          f"({'> 10 m/s' if gk > 10 else '≤ 10 m/s'}), bioinspired at {gb:.2f} m/s "
-                          f"({gk / gb:.1f}× smaller{', near 5 m/s' if 3.5 <= gb <= 6.5 else ''}).")
+                    ub, uk = _extreme_ref(b, "extreme_u"), _extreme_ref(k, "extreme_u")
+                    if gb and gk and ub is not None and uk is not None:
+                        w(f"  - {scn}, {dyn}: reference |Γu| peaks at {gk:.2f} m/s (backstepping) vs {gb:.2f} m/s "
+                          f"(bioinspired); the hull's own surge speed peaks at {uk:+.2f} m/s vs {ub:+.2f} m/s "
+                          f"({'the bioinspired hull is slower' if abs(ub) < abs(uk) else 'the bioinspired hull is NOT slower'}"
+                          f"{', astern' if ub < 0 else ''}).")
         w("")
     if bio_l:
         st = _worst(bio_l, "settle_distance_s")
@@ -250,8 +266,8 @@ def _rates(w, out: Path, results: list[dict]) -> None:
     w("## 5. Control rate 20–1000 Hz (sampled data, command held between ticks)\n")
 
     w("Physics step 1 ms in all rows. Each cell is the nominal start plus starts nudged by "
-      f"{', '.join(f'{e:g}' for e in PERTURB_M[1:])} m: ✓ all converged, ~ all stable but not all settled, "
-      "✗ k/n runs unstable (earliest failure time).\n")
+      f"{', '.join(f'{e:g}' for e in PERTURB_M[1:])} m: ✓ all converged, ~ none diverged but not all converged "
+      "(bounded), ✗ k/n runs diverged (earliest failure time); ! one or more implausible.\n")
     keys = list(CONTROLLERS) + ["practical"]
     rates_seen = sorted({r["tag"]["value"] for r in _by(results, section="rate")})
     w("| scenario | controller | " + " | ".join(f"{hz} Hz" for hz in rates_seen) + " | minimum stable rate |")
@@ -267,8 +283,9 @@ def _rates(w, out: Path, results: list[dict]) -> None:
                     continue
                 stab[hz] = all(r["stable"] for r in rs)
                 bad = [r for r in rs if not r["stable"]]
+                mark = "!" if any(r.get("implausible") for r in rs) else ""
                 if not bad:
-                    cells.append("✓" if all(converged(r) for r in rs) else "~")
+                    cells.append(("✓" if all(converged(r) for r in rs) else "~") + mark)
                 else:
                     first = min(r.get("failure_time_s") or 0.0 for r in bad)
                     cells.append(f"✗ {len(bad)}/{len(rs)} ({first:.2f}s)")
@@ -281,7 +298,7 @@ def _rates(w, out: Path, results: list[dict]) -> None:
             min_rate[(scn, key)] = ok
             w(f"| {scn} | {LABELS[key]} | " + " | ".join(cells) + f" | {_n(ok, '{:g} Hz')} |")
     w("")
-    w("\"Minimum stable rate\" = the lowest rate from which every higher rate in the sweep is stable.\n")
+    w("\"Minimum stable rate\" = the lowest rate from which no higher rate in the sweep diverges.\n")
     for scn in SCENARIOS:
         mr = min_rate.get((scn, "bio+smc"))
         pr = scs[scn].control_rate_hz
@@ -299,9 +316,16 @@ def _practical(w, out: Path, results: list[dict]) -> None:
       f"{prac.tau_r_max_nm / prac.mdl_d33:.2f} rad/s: the order of a real waterjet/propeller installation, "
       "two to three orders of magnitude below what the printed law asks for.\n")
     w("What changes from the printed law, and why:\n")
-    w("1. **Bioinspired virtual velocity (17) kept unchanged** (same shunting gains): it is the part that bounds the "
-      "reference. Γu is clamped to [0, 8] m/s (`u_ref_min_ms`, `u_ref_max_ms`): no reversing (Assumption 1), no demand above what 2e5 N can reach.")
-    w("2. **Surge SMC (18)–(22) kept**, with a boundary layer sat(s1/φ1), φ1 = 0.5 m/s, η1 = 2e4 N (above the "
+    w("1. **Bioinspired virtual velocity (17) kept for the feedback** (same shunting gains): it is the part that bounds the "
+      f"reference. Its leader-velocity feed-forward is rotated by the raw heading error e_ψ instead of V_ψ "
+      "(`ff_mode = geometry`): at the slot the feedback terms vanish and Γ must equal the slot's own velocity, which "
+      "needs the actual heading error; on the circle the hull crabs (e_ψ ≈ 0.43 rad against V_ψ ≈ 0.30 rad) and the "
+      "printed rotation left a steady 0.24 / 0.19 m offset. The gain is scaled to the control-point offset, "
+      f"k = {prac.k_per_d:g}·d (`k_per_d`): the yaw-rate reference is ≈ k V_y / d, so k/d is the lateral loop's gain and "
+      "keeping it fixed makes one tuning hold for d = 2–10 m (k = 3 with d = 4 m limit-cycles). "
+      f"Γu is clamped to [{prac.u_ref_min_ms:g}, {prac.u_ref_max_ms:g}] m/s (`u_ref_min_ms`, `u_ref_max_ms`): no reversing "
+      "(Assumption 1), peak |u| ≤ 3 m/s.")
+    w(f"2. **Surge SMC (18)–(22) kept** (λ1 = {prac.smc_lam1:g} 1/s), with a boundary layer sat(s1/φ1), φ1 = 0.5 m/s, η1 = 2e4 N (above the "
       "disturbance bound 4e3 N, which the law no longer knows: `dist_ff = 0`); the integral of (18) is frozen while "
       "τu is saturated (conditional-integration anti-windup).")
     w("3. **Yaw channel replaced**: the sway SMC (28)–(30) asks for a yaw moment ~ m22 m33/(m11 u_F) ≈ 1e8/u_F N·m "
@@ -309,7 +333,7 @@ def _practical(w, out: Path, results: list[dict]) -> None:
       "law. In these scenarios it still converges (rows below), but its yaw moment flips between ±limit on most "
       "ticks (chatter column): no thruster can do that, and the paper's no-chattering claim is lost. Instead the "
       "lateral row at the control point is solved for the yaw rate: v_F + d r_F = Γv + d r_F ⇒ "
-      "r_ref = r_F + (Γv − v_F)/d, bounded to ±`yr_max`, and tracked by a yaw-rate sliding loop "
+      f"r_ref = r_F + (Γv − v_F)/d, bounded to ±{prac.yr_max:g} rad/s (`yr_max`), and tracked by a yaw-rate sliding loop "
       "s_r = e_r + λ ∫e_r with boundary layer and anti-windup. Heading is then the stable internal dynamics of the "
       "control point (time constant ≈ d/u_L).")
     w("4. Derivatives by a 0.1 s dirty derivative; 50 Hz control; 10 ms physics step.\n")

@@ -8,7 +8,8 @@ Time line of one control tick k (t_k = k T):
   1. every controller reads its own hull state and the leader state at t_k, returns a command;
   2. the plant integrates [t_k, t_k + T] in ``physics_per_tick`` RK4 steps with that command held;
   3. the tick is recorded (state at t_k, command computed at t_k, loads at t_k).
-A run stops early, as unstable, when a state becomes non-finite or leaves sane bounds.
+A run stops early, as diverged, when a state becomes non-finite or leaves the scenario's
+[verdict] diverge_* bounds (sitl_plant/verdict.py).
 """
 
 from __future__ import annotations
@@ -23,11 +24,7 @@ from autopilot.control.controller import ControllerStatus
 
 from sitl_plant.physics.hull import hull_rhs, rk4_step
 from sitl_plant.scenario import Scenario
-
-# Sane bounds for a ~120 t hull; beyond them the run is declared unstable.
-MAX_SPEED_MS = 50.0
-MAX_YAW_RATE_RADS = 5.0
-MAX_RANGE_M = 2000.0
+from sitl_plant.verdict import divergence
 
 STATUS_FIELDS = ControllerStatus.field_names()
 
@@ -82,7 +79,7 @@ def simulate(scn: Scenario, progress=None) -> SimResult:
         lead = scn.leader_path.state(t)
         leader = VesselState(*lead)
         w = loads(t, x)
-        bad = _check_state(x)
+        bad = divergence(x, scn.verdict)
         if bad:
             stable, failure, t_fail, k_end = False, bad, t, k
             break
@@ -113,22 +110,6 @@ def simulate(scn: Scenario, progress=None) -> SimResult:
         failure_time_s=t_fail, meta={"control_rate_hz": scn.control_rate_hz, "physics_step_s": h,
                                      "duration_s": scn.duration_s},
     )
-
-
-def _check_state(x: np.ndarray) -> str | None:
-    a = np.abs(x)
-    # one pass for the common case; NaN fails every comparison, so it lands in the slow path
-    if a[:, 3:5].max() <= MAX_SPEED_MS and a[:, 5].max() <= MAX_YAW_RATE_RADS and a[:, :2].max() <= MAX_RANGE_M:
-        return None
-    if not np.all(np.isfinite(x)):
-        return "non-finite state"
-    if np.any(np.abs(x[:, 3:5]) > MAX_SPEED_MS):
-        return f"speed beyond {MAX_SPEED_MS} m/s"
-    if np.any(np.abs(x[:, 5]) > MAX_YAW_RATE_RADS):
-        return f"yaw rate beyond {MAX_YAW_RATE_RADS} rad/s"
-    if np.any(np.abs(x[:, :2]) > MAX_RANGE_M):
-        return f"position beyond {MAX_RANGE_M} m"
-    return None
 
 
 def predict_open_loop(scn: Scenario, tau_by_id: dict[int, tuple[float, float]], ticks: int) -> np.ndarray:
