@@ -45,6 +45,7 @@ from autopilot.leader_input import LeaderInput
 from autopilot.mavlink_link import MavlinkLink
 from autopilot.mavlink_vehicle import MavlinkVehicle
 from autopilot.msgs import CommandMode
+from autopilot.navigation import Navigator
 from autopilot.own_state import OwnStateInput, as_vessel_state
 from autopilot.pacing import LockstepPacer, RealtimePacer, Tick
 from autopilot.param_store import ParamStore
@@ -66,6 +67,7 @@ class AutopilotProcess:
         for e in self.store.load_errors:
             log.warning("%s", e)
         self.ctrl = FormationController(self.store.controller_params())
+        self.nav = Navigator.from_params(self.store.controller_params())  # None: NAV_ENABLE = 0
         self.counters: Counter = Counter()
         self.link = MavlinkLink(cfg.sysid, cfg.endpoints, self.counters, cfg.signing_key_file)
         self.vehicle = MavlinkVehicle(cfg.sysid, self.store, self.link.send, on_param_change=self._on_param_change,
@@ -84,10 +86,8 @@ class AutopilotProcess:
                                          "pacing": cfg.pacing.value, "source": cfg.source})
         self.seq = 0
         self.t_start = time.monotonic()
-        if self.lockstep:
-            self.pacer = LockstepPacer(self.own_input, self._keep_gcs_fed)
-        else:
-            self.pacer = RealtimePacer(cfg.rate_hz, cfg.time_scale, self.stop)
+        self.pacer = (LockstepPacer(self.own_input, self._keep_gcs_fed) if self.lockstep
+                      else RealtimePacer(cfg.rate_hz, cfg.time_scale, self.stop))
 
     # --- clocks and inputs ---------------------------------------------------------------
     def _clock(self) -> float:
@@ -108,6 +108,7 @@ class AutopilotProcess:
     def _on_param_change(self, name: str) -> None:
         if name in PARAMS_BY_NAME:
             self.ctrl = self.ctrl.with_params(self.store.controller_params())
+            self.nav = Navigator.carry(self.nav, self.store.controller_params())
         self.leader_input.on_param_change(name)
         self.ready.on_param_change(name)
         log.info("parameter %s = %r", name, self.store.get(name))
@@ -161,6 +162,7 @@ class AutopilotProcess:
         stamp = own_msg.stamp_ns if own_msg is not None else 0
         state_tick = own_msg.tick if own_msg is not None else 0
         own = as_vessel_state(own_msg)
+        own = own if own is None or self.nav is None else self.nav.update(1.0 / self.cfg.rate_hz, own)
         self.ready.before_plan()  # arm_on_start: arms at the first tick the pre-arm checks pass
         plan = self.role.plan(now, own, leader) if self.role.commands else None
         self.seq += 1

@@ -74,13 +74,14 @@ def run_metrics(res, scn, controller_label: str) -> dict:
         return out
     out["references"] = {}
     steady, flags = [], []
+    dist_all, angle_all = true_geometry(res, scn)
     for i, fs in enumerate(scn.followers):
         v = vessel_metrics(
-            res.t_s, res.status["dist_m"][:, i], res.status["angle_rad"][:, i],
+            res.t_s, dist_all[:, i], angle_all[:, i],
             fs.geometry.dist_m, fs.geometry.angle_rad, res.state[:, i, :], res.tau[:, i, :],
             b.settle_dist_m, b.window_s,
         )
-        st = steadiness(res.t_s, res.status["dist_m"][:, i] - fs.geometry.dist_m, b)
+        st = steadiness(res.t_s, dist_all[:, i] - fs.geometry.dist_m, b)
         v.update(trend_distance_m=_f(st["trend_m"]), steady=st["steady"])
         steady.append(st)
         flags += [f"{fs.vessel_id}: {x}" for x in implausible(v, b)]
@@ -99,6 +100,22 @@ def run_metrics(res, scn, controller_label: str) -> dict:
     out["verdict"] = verdict(not res.stable, scn.duration_s, steady, b)
     out["implausible"] = flags
     return out
+
+
+def true_geometry(res, scn) -> tuple[np.ndarray, np.ndarray]:
+    """(K, N) distance and angle of each follower's control point from the leader, from the true
+    states. Without sensing impairments, the navigation filter or a leader-link model the
+    controllers saw the truth and their own status fields are these numbers (used as they are);
+    otherwise they are the controller's belief, and the metrics must not judge by it."""
+    imp, p = scn.impairments, scn.controller
+    if not (imp.own_state.enabled or imp.leader_link.enabled or p.nav_enable):
+        return res.status["dist_m"], res.status["angle_rad"]
+    d = p.cp_offset_m
+    xs, lead = res.state, res.leader[:, None, :]
+    lx = lead[..., 0] - (xs[..., 0] + d * np.cos(xs[..., 2]))  # (2), (4)
+    ly = lead[..., 1] - (xs[..., 1] + d * np.sin(xs[..., 2]))
+    ang = np.arctan2(-ly, -lx) - lead[..., 2]
+    return np.hypot(lx, ly), np.remainder(ang + np.pi, 2 * np.pi) - np.pi
 
 
 def _chatter(tv, peak):

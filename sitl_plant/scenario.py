@@ -28,6 +28,8 @@ from sitl_plant.physics.environment import SCHEMA as ENV_SCHEMA
 from sitl_plant.physics.environment import VesselGeometry, build_loads
 from sitl_plant.physics.environment import validate as validate_environment
 from sitl_plant.physics.hull import HULL_PRESETS, HullParams
+from sitl_plant.impairments import ImpairmentError, Impairments
+from sitl_plant.impairments import parse as parse_impairments
 from sitl_plant.verdict import VerdictBounds, VerdictError
 from autopilot.paths import Circle, StraightLine, Waypoints
 
@@ -79,6 +81,7 @@ class Scenario:
     controller: ControllerParams
     plant: dict  # [plant] section: state rate, command timeout, lockstep timeout, geodetic origin
     verdict: VerdictBounds  # [verdict] section: what counts as diverged, implausible, converged
+    impairments: Impairments  # [impairments.*]: sensing, leader link, thrusters, model mismatch
     raw: dict  # the fully resolved document (for logs and reports)
 
     @property
@@ -93,6 +96,16 @@ class Scenario:
         cfg = {"paper": {"enabled": self.disturbance_model == "paper", "amplitude_n": self.disturbance_amplitude_n}}
         cfg.update(self.environment)
         return cfg
+
+    def follower_controller(self) -> ControllerParams:
+        """The followers' controller parameters: [controller], with the hull coefficients scaled by
+        [impairments.model] when it is enabled (the plant keeps the true hull)."""
+        mm = self.impairments.model
+        if not mm.enabled:
+            return self.controller
+        p = self.controller
+        return p.replace(mdl_m11=p.mdl_m11 * mm.m11, mdl_m22=p.mdl_m22 * mm.m22, mdl_m33=p.mdl_m33 * mm.m33,
+                         mdl_d11=p.mdl_d11 * mm.d11, mdl_d22=p.mdl_d22 * mm.d22, mdl_d33=p.mdl_d33 * mm.d33)
 
     def loads(self):
         """The sum of the configured environmental loads, ``loads(t_s, x) -> (N, 3)`` body frame."""
@@ -226,7 +239,8 @@ def build(doc: dict) -> Scenario:
     params = _controller(doc.get("controller"))
     try:
         bounds = VerdictBounds.from_table(doc["verdict"])
-    except VerdictError as exc:
+        impairments = parse_impairments(doc.get("impairments"))
+    except (VerdictError, ImpairmentError) as exc:
         raise ScenarioError(str(exc)) from None
     return Scenario(
         name=str(doc["name"]), description=str(doc["description"]), duration_s=float(doc["duration_s"]),
@@ -234,7 +248,7 @@ def build(doc: dict) -> Scenario:
         disturbance_model=model, disturbance_amplitude_n=float(doc["disturbance"]["amplitude_n"]),
         geometry=geometry, environment={k: dict(v) for k, v in env.items()},
         leader_id=int(lead["id"]), leader_path=path, followers=followers, controller=params,
-        plant={k: float(v) for k, v in doc["plant"].items()}, verdict=bounds, raw=raw,
+        plant={k: float(v) for k, v in doc["plant"].items()}, verdict=bounds, impairments=impairments, raw=raw,
     )
 
 

@@ -45,7 +45,7 @@ def test_lockstep_formation_matches_in_process_simulator(tmp_path):
 
 def test_leader_lost_failsafe_then_resume(tmp_path):
     zport, cfgs, logs = line_formation(tmp_path)
-    plant = start_plant(zport, "--scenario", "paper-line", "--pacing", "lockstep", "--duration", "120",
+    plant = start_plant(zport, "--scenario", "paper-line", "--pacing", "lockstep", "--duration", "180",
                         "--wait-autopilots", "2", ready=False)
     leader = start_autopilot(cfgs[1])
     followers = [start_autopilot(cfgs[v]) for v in (2, 3)]
@@ -53,9 +53,11 @@ def test_leader_lost_failsafe_then_resume(tmp_path):
         for f in followers:  # the leader must have been heard, or its loss is only "waiting"
             _wait_line(f, "leader heard", 60, stream="stderr")
         stop(leader, signal.SIGKILL)
-        # a lockstep follower waits LOCKSTEP_WAIT_S (wall) for a silent leader before the sim moves
-        # on; the leader must stay away past that and past FS_LEAD_TMO_S of sim time
-        time.sleep(LOCKSTEP_WAIT_S + 2.0)
+        # a lockstep follower waits LOCKSTEP_WAIT_S (wall) for a silent leader, then the sim moves
+        # on without it; the leader comes back once both followers declared it lost (FS_LEAD_TMO_S
+        # of sim time later), not after a fixed wall time (lockstep runs many times real time)
+        for f in followers:
+            _wait_line(f, "leader lost", LOCKSTEP_WAIT_S + 60, stream="stderr")
         leader = start_autopilot(cfgs[1])
         _, err = plant.communicate(timeout=180)
     finally:
@@ -64,7 +66,7 @@ def test_leader_lost_failsafe_then_resume(tmp_path):
     assert plant.returncode == 0
     for (rc, ferr), vid in zip(out, (2, 3)):
         assert rc == 0
-        assert "leader lost" in ferr and "leader back" in ferr
+        assert "leader back" in ferr  # "leader lost" was read above
         m, s = follower_log_metrics(logs / f"autopilot-{vid}.mcap", vid, 5.0, math.pi / 2 if vid == 2 else -math.pi / 2)
         from autopilot.msgs import CommandMode
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from .backstepping import backstepping_surge, backstepping_yaw
-from .derivative import DirtyDerivative
+from .derivative import DirtyDerivative, LeadCompensator
 from .geometry import FormationErrors, Geometry, VesselState, formation_errors
 from .limits import clamp, integrate_conditionally
 from .params import ControllerParams, DynamicLaw, FeedForward, SwitchFn, VirtualLaw, YawMode
@@ -96,7 +96,11 @@ class ControllerStatus(NamedTuple):
 
 
 class FormationController:
-    """Per-vessel controller. Construct with a validated ``ControllerParams``."""
+    """Per-vessel controller. Construct with a validated ``ControllerParams``.
+
+    Size: the whole cascade is one object on purpose: its filter states (shunting, integrals,
+    derivative and lead filters) must move together (``with_params``, ``reset``, the fault path).
+    """
 
     def __init__(self, params: ControllerParams) -> None:
         self.params = params
@@ -111,6 +115,8 @@ class FormationController:
         self._d_gv = DirtyDerivative(p.deriv_tau_s)
         self._d_gr = DirtyDerivative(p.deriv_tau_s)
         self._d_dv = DirtyDerivative(0.0)
+        self._lead_u = LeadCompensator(p.act_lag_u_s, p.act_lead_alpha)
+        self._lead_r = LeadCompensator(p.act_lag_r_s, p.act_lead_alpha)
         self.reset()
 
     def with_params(self, params: ControllerParams) -> "FormationController":
@@ -121,6 +127,8 @@ class FormationController:
         new.int_surge, new.int_yaw = self.int_surge, self.int_yaw
         for a, b in ((self._d_gu, new._d_gu), (self._d_gv, new._d_gv), (self._d_gr, new._d_gr), (self._d_dv, new._d_dv)):
             b._z, b._primed = a._z, a._primed
+        for a, b in ((self._lead_u, new._lead_u), (self._lead_r, new._lead_r)):
+            b._x, b._y, b._primed = a._x, a._y, a._primed
         return new
 
     def reset(self) -> None:
@@ -128,7 +136,7 @@ class FormationController:
         self.v_x = self.v_y = self.v_psi = 0.0
         self.int_surge = 0.0
         self.int_yaw = 0.0
-        for d in (self._d_gu, self._d_gv, self._d_gr, self._d_dv):
+        for d in (self._d_gu, self._d_gv, self._d_gr, self._d_dv, self._lead_u, self._lead_r):
             d.reset()
 
     def update(
@@ -217,6 +225,7 @@ class FormationController:
         else:
             tau_u_unsat = backstepping_surge(self.hull, u, v, r, g_u, g_u_dot, p.bs_k6)  # (31)
             s_surge = math.nan
+        tau_u_unsat = self._lead_u.update(tau_u_unsat, dt)  # thruster-lag compensation (ACT_LAG_U_S)
         return tau_u_unsat, clamp(tau_u_unsat, p.tau_u_max_n), s_surge, int_u_new
 
     def _yaw(self, dt, u, v, r, tau_u, g_v, g_v_dot, g_r, loads):
@@ -246,7 +255,13 @@ class FormationController:
         else:
             tau_r_unsat = backstepping_yaw(hull, u, v, r, r_ref, r_ref_dot, p.bs_k7)  # (32)
             s_yaw = math.nan
+        tau_r_unsat = self._lead_r.update(tau_r_unsat, dt)  # thruster-lag compensation (ACT_LAG_R_S)
         return r_ref, tau_r_unsat, clamp(tau_r_unsat, p.tau_r_max_nm), s_yaw, int_r_new
+
+    def idle_status(self) -> ControllerStatus:
+        """The status of a tick the controller did not run (no leader yet): zero command."""
+        nan = math.nan
+        return ControllerStatus(*([nan] * 20), 0.0, 0.0, False, False, False)
 
     def _fault_status(self, own, leader, geom) -> ControllerStatus:
         nan = math.nan

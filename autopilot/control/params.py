@@ -210,6 +210,17 @@ PARAM_TABLE: tuple[ParamSpec, ...] = (
     _f("YR_LAM", 1.0, "1/s", 0.0, 100.0, "yaw-rate sliding surface s_r = e_r + YR_LAM * int(e_r)"),
     _f("YR_ETA", 2e6, "N.m", 0.0, 1e12, "yaw-rate switching gain"),
     _f("YR_PHI", 0.02, "rad/s", 1e-6, 10.0, "yaw-rate boundary-layer width (used when SW_FN = sat)"),
+    # --- onboard navigation filter (autopilot/navigation.py) --------------------------------
+    _i("NAV_ENABLE", 0, "", 0, 1, "1: the controller gets the navigation filter's estimate, not the raw own-state fixes"),
+    _f("NAV_POS_TAU_S", 1.0, "s", 0.0, 60.0, "navigation filter: position correction time constant (0: raw)"),
+    _f("NAV_HDG_TAU_S", 2.0, "s", 0.0, 60.0, "navigation filter: heading correction time constant (0: raw)"),
+    _f("NAV_VEL_TAU_S", 0.2, "s", 0.0, 60.0, "navigation filter: body-velocity smoothing time constant (0: raw)"),
+    _f("NAV_RATE_TAU_S", 0.1, "s", 0.0, 60.0, "navigation filter: yaw-rate smoothing time constant (0: raw)"),
+    _f("NAV_LATENCY_S", 0.0, "s", 0.0, 5.0, "navigation filter: age of the own-state fixes; the estimate is carried forward by it"),
+    # --- thruster-lag compensation (derivative.LeadCompensator) -----------------------------
+    _f("ACT_LAG_U_S", 0.0, "s", 0.0, 10.0, "assumed first-order lag of the surge thruster; > 0 puts the lead filter (T s+1)/(alpha T s+1) on tau_u"),
+    _f("ACT_LAG_R_S", 0.0, "s", 0.0, 10.0, "assumed first-order lag of the yaw moment; > 0 puts the lead filter on tau_r"),
+    _f("ACT_LEAD_ALPHA", 0.2, "", 0.05, 1.0, "lead filter: the compensated lag is alpha x the thruster's (1 = no lead)"),
     # --- actuator limits --------------------------------------------------------------------
     _f("TAU_U_MAX_N", INF, "N", 1.0, INF, "surge thrust limit |tau_u| (inf: unlimited, as the paper)"),
     _f("TAU_R_MAX_NM", INF, "N.m", 1.0, INF, "yaw moment limit |tau_r| (inf: unlimited, as the paper)"),

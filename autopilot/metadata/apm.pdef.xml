@@ -269,6 +269,40 @@
         <field name="Range">1e-06 10</field>
         <field name="Units">rad/s</field>
       </param>
+      <param humanName="1" name="NAV_ENABLE" documentation="1: the controller gets the navigation filter's estimate, not the raw own-state fixes. Default 0" user="Standard">
+        <field name="Range">0 1</field>
+      </param>
+      <param humanName="navigation filter" name="NAV_POS_TAU_S" documentation="navigation filter: position correction time constant (0: raw). Default 1" user="Standard">
+        <field name="Range">0 60</field>
+        <field name="Units">s</field>
+      </param>
+      <param humanName="navigation filter" name="NAV_HDG_TAU_S" documentation="navigation filter: heading correction time constant (0: raw). Default 2" user="Standard">
+        <field name="Range">0 60</field>
+        <field name="Units">s</field>
+      </param>
+      <param humanName="navigation filter" name="NAV_VEL_TAU_S" documentation="navigation filter: body-velocity smoothing time constant (0: raw). Default 0.2" user="Standard">
+        <field name="Range">0 60</field>
+        <field name="Units">s</field>
+      </param>
+      <param humanName="navigation filter" name="NAV_RATE_TAU_S" documentation="navigation filter: yaw-rate smoothing time constant (0: raw). Default 0.1" user="Standard">
+        <field name="Range">0 60</field>
+        <field name="Units">s</field>
+      </param>
+      <param humanName="navigation filter" name="NAV_LATENCY_S" documentation="navigation filter: age of the own-state fixes; the estimate is carried forward by it. Default 0" user="Standard">
+        <field name="Range">0 5</field>
+        <field name="Units">s</field>
+      </param>
+      <param humanName="assumed first-order lag of the surge thruster; &gt; 0 puts the lead filter (T s+1)/(alpha T s+1) on tau_u" name="ACT_LAG_U_S" documentation="assumed first-order lag of the surge thruster; &gt; 0 puts the lead filter (T s+1)/(alpha T s+1) on tau_u. Default 0" user="Standard">
+        <field name="Range">0 10</field>
+        <field name="Units">s</field>
+      </param>
+      <param humanName="assumed first-order lag of the yaw moment; &gt; 0 puts the lead filter on tau_r" name="ACT_LAG_R_S" documentation="assumed first-order lag of the yaw moment; &gt; 0 puts the lead filter on tau_r. Default 0" user="Standard">
+        <field name="Range">0 10</field>
+        <field name="Units">s</field>
+      </param>
+      <param humanName="lead filter" name="ACT_LEAD_ALPHA" documentation="lead filter: the compensated lag is alpha x the thruster's (1 = no lead). Default 0.2" user="Standard">
+        <field name="Range">0.05 1</field>
+      </param>
       <param humanName="surge thrust limit |tau_u| (inf" name="TAU_U_MAX_N" documentation="surge thrust limit |tau_u| (inf: unlimited, as the paper). Default 200000 (the practical preset)" user="Standard">
         <field name="Units">N</field>
       </param>

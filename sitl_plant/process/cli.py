@@ -148,8 +148,11 @@ class PlantProcess:
         states = None
         if core.is_state_tick():
             states = core.state_messages()
-            for m in states:
+            measured = core.measured_messages(states)  # the truth unless [impairments.own_state] is on
+            for m in measured:
                 self.state_pubs[m.vessel_id].put(m.SerializeToString())
+            if self.rec and measured is not states:
+                _record_measured(self.rec, measured, core.t_ns, wall)
             if self.pacing == Pacing.PACING_LOCKSTEP:
                 waited = self._lockstep_wait(k)
         for vid in core.apply_timeouts():
@@ -176,8 +179,10 @@ class PlantProcess:
         t = core.t_ns
         for m in states if states is not None else core.state_messages(publish=False):
             rec.write(f"usv/{m.vessel_id}/state", m, t, wall)
-        for m in core.applied_messages():
-            rec.write(f"usv/{m.vessel_id}/cmd_applied", m, t, wall)
+        held = core.held_messages() if core.scn.impairments.thrusters.enabled else []
+        for topic, msgs in (("cmd_applied", core.applied_messages()), ("cmd_held", held)):
+            for m in msgs:
+                rec.write(f"usv/{m.vessel_id}/{topic}", m, t, wall)
         for m in core.load_messages():
             rec.write(f"usv/{m.vessel_id}/loads", m, t, wall)
 
@@ -198,6 +203,13 @@ class PlantProcess:
         log.info("stopped at tick %d (t = %.2f s): stale events %d, lockstep timeouts %d, overruns %d, rejected %s",
                  core.tick, core.t_s, core.stale_events, self.lockstep_timeouts, self.overruns,
                  dict(core.rejected) or "none")
+
+
+def _record_measured(rec, measured, t_ns: int, wall: int) -> None:
+    """The followers' states as sent to the autopilots (with [impairments.own_state])."""
+    for m in measured:
+        if not m.kinematic:
+            rec.write(f"usv/{m.vessel_id}/state_measured", m, t_ns, wall)
 
 
 def build_parser() -> argparse.ArgumentParser:

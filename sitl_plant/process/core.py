@@ -18,7 +18,9 @@ from google.protobuf.message import DecodeError
 from autopilot.geodesy import GeoOrigin
 from autopilot.msgs import SCHEMA_VERSION, ActuatorCommand, CommandMode, EnvironmentLoads, VesselState
 
+from sitl_plant.physics.actuators import Thrusters
 from sitl_plant.physics.hull import hull_rhs, rk4_step
+from sitl_plant.physics.sensing import OwnStateSensor
 from sitl_plant.scenario import Scenario
 
 # Beyond these a command is a bug, not a thrust: rejected as out of range (the printed law of the
@@ -48,6 +50,9 @@ class PlantSettings:
 
 
 class PlantCore:
+    """Size: the plant's whole state — held commands and their checks, the hulls, the impairment
+    models between them, the messages out — in one object, so tests drive it without transport."""
+
     def __init__(self, scn: Scenario, settings: PlantSettings) -> None:
         self.scn = scn
         self.settings = settings
@@ -72,6 +77,10 @@ class PlantCore:
         self.stale = [True] * n  # no command yet: zero thrust
         self.loads = scn.loads()
         self.w = self.loads(0.0, self.x)
+        # [impairments]: the same models, seeds and draw order as the in-process simulator
+        self.sensor = OwnStateSensor(scn.impairments.own_state, n, self.h_s)
+        self.sensor.record(self.x)
+        self.thrusters = Thrusters(scn.impairments.thrusters, n, self.h_s)
         self.tick = 0
         self.rejected: Counter = Counter()
         self.stale_events = 0
@@ -148,9 +157,11 @@ class PlantCore:
     def step(self) -> None:
         """One RK4 step of every hull with the held commands; loads evaluated inside RK4."""
         t = self.t_s
-        tau, loads, hull = self.tau, self.loads, self.scn.hull
+        loads, hull = self.loads, self.scn.hull
+        tau = self.thrusters.step(self.tau)  # through the thrusters' lag and slew (identity when off)
         self.x = rk4_step(lambda tt, xs: hull_rhs(xs, tau, loads(tt, xs), hull), t, self.x, self.h_s)
         self.tick += 1
+        self.sensor.record(self.x)
         self.w = self.loads(self.t_s, self.x)
 
     def is_state_tick(self) -> bool:
@@ -170,6 +181,17 @@ class PlantCore:
             out.append(self._state(vid, self.x[i].tolist(), origin, False))
         return out
 
+    def measured_messages(self, states: list[VesselState]) -> list[VesselState]:
+        """What the autopilots are told: ``states`` (the truth, from state_messages) with every
+        follower's replaced by the own-state sensor's measurement now; the truth itself when
+        [impairments.own_state] is off. Call once per published state tick."""
+        if not self.scn.impairments.own_state.enabled:
+            return states
+        meas = self.sensor.measure(self.t_s).tolist()
+        origin = self.settings.origin
+        return [m if m.kinematic else self._state(m.vessel_id, meas[self.index[m.vessel_id]], origin, False)
+                for m in states]
+
     def _state(self, vid, xs, origin, kinematic):
         lat, lon = origin.to_geodetic(xs[0], xs[1])
         return VesselState(
@@ -179,13 +201,23 @@ class PlantCore:
         )
 
     def applied_messages(self) -> list[ActuatorCommand]:
+        """The thrust the hulls get: the held command, or with [impairments.thrusters] the
+        thrusters' output over the last step."""
+        applied = self.thrusters.applied if self.scn.impairments.thrusters.enabled else self.tau
         return [
             ActuatorCommand(schema_version=SCHEMA_VERSION, vessel_id=vid, stamp_ns=self.t_ns, seq=max(self.cmd_seq[i], 0),
-                            state_tick=max(self.cmd_state_tick[i], 0), tau_u_n=float(self.tau[i, 0]),
-                            tau_r_nm=float(self.tau[i, 1]),
+                            state_tick=max(self.cmd_state_tick[i], 0), tau_u_n=float(applied[i, 0]),
+                            tau_r_nm=float(applied[i, 1]),
                             mode=CommandMode.COMMAND_MODE_STOP if self.stale[i] else CommandMode.COMMAND_MODE_FORMATION)
             for i, vid in enumerate(self.ids)
         ]
+
+    def held_messages(self) -> list[ActuatorCommand]:
+        """The held commands (before the thrusters), for the log when [impairments.thrusters] is on."""
+        return [ActuatorCommand(schema_version=SCHEMA_VERSION, vessel_id=vid, stamp_ns=self.t_ns,
+                                seq=max(self.cmd_seq[i], 0), state_tick=max(self.cmd_state_tick[i], 0),
+                                tau_u_n=float(self.tau[i, 0]), tau_r_nm=float(self.tau[i, 1]))
+                for i, vid in enumerate(self.ids)]
 
     def load_messages(self) -> list[EnvironmentLoads]:
         return [

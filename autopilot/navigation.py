@@ -1,0 +1,82 @@
+"""The onboard state estimator: ``Navigator``, between the own-state fixes and the controller.
+
+With real sensing the controller must not see raw fixes: heading noise alone moves the control
+point d = 10 m ahead by d·σψ (0.3° -> 5 cm). A complementary (alpha-beta) filter per channel, at
+the control rate, fusing what a GNSS/INS or GNSS + compass + gyro boat provides:
+
+    predict over dt:  (x, y) += dt R(ψ) (u, v);   ψ += dt r          (kinematics, eq. (1) top rows)
+    correct:          each channel c += α_c (measured c - c),  α_c = 1 - exp(-dt / τ_c)
+                      (heading wrapped to ±π)
+
+τ = NAV_POS_TAU_S for x, y; NAV_HDG_TAU_S for ψ; NAV_VEL_TAU_S for u, v; NAV_RATE_TAU_S for r
+(0: take the measurement as is). A position or heading fix is then smoothed over τ while the
+motion between fixes comes from the velocities, which are themselves smoothed over their own,
+shorter τ: noise on ψ shrinks by ~sqrt(dt / 2τ) for little lag. NAV_LATENCY_S: the fixes are
+that old; the output is the estimate carried forward by that much (constant u, v, r).
+
+Tuning (REPORT.md robustness section, ``usv-sim robustness``): τ_ψ = 2 s and τ_pos = 1 s take the
+rtk case's 5 cm heading-noise error to a few mm; τ_v = 0.2 s, τ_r = 0.1 s keep the yaw-rate loop
+(bandwidth ~1 rad/s) and the lag compensation unaffected. Pure (no I/O): the autopilot process
+and the simulator run the same object.
+"""
+
+from __future__ import annotations
+
+import math
+
+from autopilot.control import VesselState, wrap_pi
+
+
+def _alpha(dt_s: float, tau_s: float) -> float:
+    return 1.0 if tau_s <= 0.0 else 1.0 - math.exp(-dt_s / tau_s)
+
+
+class Navigator:
+    def __init__(self, pos_tau_s: float, hdg_tau_s: float, vel_tau_s: float, rate_tau_s: float,
+                 latency_s: float = 0.0) -> None:
+        self.tau = (pos_tau_s, hdg_tau_s, vel_tau_s, rate_tau_s)
+        self.latency_s = latency_s
+        self.est: list[float] | None = None  # x, y, psi, u, v, r at the fixes' time
+
+    @classmethod
+    def from_params(cls, p) -> "Navigator | None":
+        """From ControllerParams (NAV_* rows); None when NAV_ENABLE = 0."""
+        if not p.nav_enable:
+            return None
+        return cls(p.nav_pos_tau_s, p.nav_hdg_tau_s, p.nav_vel_tau_s, p.nav_rate_tau_s, p.nav_latency_s)
+
+    @classmethod
+    def carry(cls, old: "Navigator | None", p) -> "Navigator | None":
+        """After a parameter change: the new settings, carrying on from old's estimate."""
+        new = cls.from_params(p)
+        if new is not None and old is not None:
+            new.est = old.est
+        return new
+
+    def reset(self) -> None:
+        self.est = None
+
+    def update(self, dt_s: float, meas: VesselState) -> VesselState:
+        m = (meas.x_m, meas.y_m, meas.psi_rad, meas.u_ms, meas.v_ms, meas.r_rads)
+        if self.est is None or not dt_s > 0.0:
+            self.est = list(m)
+        else:
+            x, y, psi, u, v, r = self.est
+            c, s = math.cos(psi), math.sin(psi)
+            x, y, psi = x + dt_s * (c * u - s * v), y + dt_s * (s * u + c * v), psi + dt_s * r
+            a_p, a_h, a_v, a_r = (_alpha(dt_s, t) for t in self.tau)
+            x += a_p * (m[0] - x)
+            y += a_p * (m[1] - y)
+            psi = wrap_pi(psi + a_h * wrap_pi(m[2] - psi))
+            u += a_v * (m[3] - u)
+            v += a_v * (m[4] - v)
+            r += a_r * (m[5] - r)
+            self.est = [x, y, psi, u, v, r]
+        return self._forward(self.latency_s)
+
+    def _forward(self, dt_s: float) -> VesselState:
+        x, y, psi, u, v, r = self.est
+        if dt_s > 0.0:
+            c, s = math.cos(psi + 0.5 * r * dt_s), math.sin(psi + 0.5 * r * dt_s)  # midpoint heading
+            x, y, psi = x + dt_s * (c * u - s * v), y + dt_s * (s * u + c * v), wrap_pi(psi + r * dt_s)
+        return VesselState(x, y, psi, u, v, r)
