@@ -49,7 +49,8 @@ class LeaderInput:
         self._prev_ns: int | None = None
 
     def _new_tracker(self) -> LeaderTracker:
-        return LeaderTracker(self._origin, timeout_s=self._store.get("FS_LEAD_TMO_S"), max_extrapolation_s=0.5)
+        return LeaderTracker(self._origin, timeout_s=self._store.get("FS_LEAD_TMO_S"),
+                             max_extrapolation_s=self._store.get("LEAD_EXTRAP_S"))
 
     def accepts(self, msg) -> bool:
         """Is this a leader message (from FOLL_SYSID, of a kind the tracker reads)?"""
@@ -62,8 +63,8 @@ class LeaderInput:
                     self._pending.append(msg)
                 self._watermark_ns = max(self._watermark_ns, msg.time_boot_ms * 1_000_000)
                 self._cv.notify_all()
-            elif msg.get_type() != "SYSTEM_TIME":
-                self._feed(msg, self._clock())
+            elif msg.get_type() != "SYSTEM_TIME":  # real time: sent LEAD_LATENCY_S before it arrived
+                self._feed(msg, self._clock() - self._store.get("LEAD_LATENCY_S"))
 
     def _feed(self, msg, rx_s: float) -> None:
         if msg.get_type() == "GLOBAL_POSITION_INT":
@@ -105,6 +106,8 @@ class LeaderInput:
         with self.lock:
             if name == "FS_LEAD_TMO_S":
                 self.tracker.timeout_s = self._store.get("FS_LEAD_TMO_S")
+            elif name == "LEAD_EXTRAP_S":
+                self.tracker.max_extrapolation_s = self._store.get("LEAD_EXTRAP_S")
             elif name == "FOLL_SYSID":  # a different vessel: forget the old one's fixes
                 self.tracker = self._new_tracker()
                 self._pending, self._watermark_ns, self._keeping_pace = [], -1, True

@@ -82,7 +82,8 @@ def run_metrics(res, scn, controller_label: str) -> dict:
             b.settle_dist_m, b.window_s,
         )
         st = steadiness(res.t_s, dist_all[:, i] - fs.geometry.dist_m, b)
-        v.update(trend_distance_m=_f(st["trend_m"]), steady=st["steady"])
+        sat = np.logical_or(res.status["sat_u"][:, i] > 0, res.status["sat_r"][:, i] > 0)
+        v.update(trend_distance_m=_f(st["trend_m"]), steady=st["steady"], sat_share=_f(np.mean(sat)))
         steady.append(st)
         flags += [f"{fs.vessel_id}: {x}" for x in implausible(v, b)]
         out["vessels"][str(fs.vessel_id)] = v

@@ -9,7 +9,7 @@ import pytest
 from conftest import cli
 
 KEYS = {"peak_u", "peak_v", "peak_r", "peak_tau_u", "peak_tau_r", "settle_distance_s", "settle_angle_s",
-        "rms_distance_m", "rms_angle_rad", "tv_tau_u", "tv_tau_r"}
+        "rms_distance_m", "rms_angle_rad", "tv_tau_u", "tv_tau_r", "trend_distance_m", "steady", "sat_share"}
 
 
 @pytest.mark.parametrize("name", ["paper-line", "paper-circle"])
@@ -66,3 +66,21 @@ def test_reproduce_quick_writes_report(tmp_path):
           and r["tag"]["param"] == "ff_mode" and r["tag"]["scn"] == "paper-circle"}
     assert max(v["rms_distance_m"] for v in ff["printed"]["vessels"].values()) > 0.1  # the bias, visible
     assert "implausible" in report and "bounded" in report
+
+
+def test_robustness_quick_writes_the_envelope(tmp_path):
+    p = subprocess.run([cli("usv-sim"), "robustness", "--quick", "--poses", "1", "--cells", "nominal,lag-1.0",
+                        "--out", str(tmp_path)], capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert "robustness: 8/8 runs" in p.stderr  # the progress report
+    report = (tmp_path / "ROBUSTNESS.md").read_text()
+    assert "| lag-1.0 |" in report and "printed yaw law" in report
+    assert (tmp_path / "robustness_success.png").exists() and (tmp_path / "robustness_rms.png").exists()
+    runs = json.loads((tmp_path / "robustness.json").read_text())
+    prac = [r for r in runs if r["tag"]["ctrl"] == "practical"]
+    assert len(prac) == 4 and all(r["verdict"] == "converged" for r in prac)
+    # a compensated 1 s thruster lag holds the slot as tightly as no lag
+    assert all(v["rms_distance_m"] <= 0.01 for r in prac for v in r["vessels"].values())
+    bad = subprocess.run([cli("usv-sim"), "robustness", "--quick", "--cells", "nope", "--out", str(tmp_path)],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "unknown cell" in bad.stderr

@@ -269,6 +269,14 @@
         <field name="Range">1e-06 10</field>
         <field name="Units">rad/s</field>
       </param>
+      <param humanName="leader estimate" name="LEAD_EXTRAP_S" documentation="leader estimate: extrapolate the last fix at most this far (set above the leader's message period plus a loss burst). Default 0.5" user="Standard">
+        <field name="Range">0 10</field>
+        <field name="Units">s</field>
+      </param>
+      <param humanName="leader estimate" name="LEAD_LATENCY_S" documentation="leader estimate: known link latency; a fix is taken as this much older than its arrival (real time). Default 0" user="Standard">
+        <field name="Range">0 5</field>
+        <field name="Units">s</field>
+      </param>
       <param humanName="1" name="NAV_ENABLE" documentation="1: the controller gets the navigation filter's estimate, not the raw own-state fixes. Default 0" user="Standard">
         <field name="Range">0 1</field>
       </param>

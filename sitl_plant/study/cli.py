@@ -2,6 +2,7 @@
 
     usv-sim run SCENARIO [--preset paper|practical] [--set key=value ...] --out DIR
     usv-sim reproduce --out DIR [--jobs N] [--quick]
+    usv-sim robustness --out DIR [--jobs N] [--quick] [--cells a,b] [--poses N]
     usv-sim list                 built-in scenarios and their presets
     usv-sim params               the controller parameter table (markdown)
 
@@ -55,6 +56,17 @@ def cmd_reproduce(args) -> int:
     return reproduce(args.out, jobs=args.jobs, quick=args.quick)
 
 
+def cmd_robustness(args) -> int:
+    from .robustness import robustness
+
+    cells = [c.strip() for c in args.cells.split(",")] if args.cells else None
+    try:
+        return robustness(args.out, jobs=args.jobs, quick=args.quick, cells=cells, poses=args.poses)
+    except ValueError as exc:
+        print(f"usv-sim: error: {exc}", file=sys.stderr)
+        return 2
+
+
 def cmd_list(args) -> int:
     for name in builtin_names():
         doc = load_document(name)
@@ -86,6 +98,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
     p.add_argument("--quick", action="store_true", help="shorter runs and fewer sweep points (smoke test)")
     p.set_defaults(fn=cmd_reproduce)
+    b = sub.add_parser("robustness", help="success rate and errors under impairments, random poses -> ROBUSTNESS.md")
+    b.add_argument("--out", required=True)
+    b.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
+    b.add_argument("--quick", action="store_true", help="2 poses per cell, 40 s runs (smoke test)")
+    b.add_argument("--cells", default=None, help="comma-separated cells (default: all; see robustness_cells.py)")
+    b.add_argument("--poses", type=int, default=None, help="random poses per cell and scenario (default 50; quick 2)")
+    b.set_defaults(fn=cmd_robustness)
     sub.add_parser("list", help="built-in scenarios").set_defaults(fn=cmd_list)
     sub.add_parser("params", help="controller parameter table").set_defaults(fn=cmd_params)
     return ap

@@ -4,10 +4,11 @@ With ``[impairments.leader_link]`` disabled the controller gets the leader's tru
 tick (the paper's assumption). Enabled, each follower gets what the autopilot would: the leader
 sends GLOBAL_POSITION_INT (+ ATTITUDE yawspeed) at ``rate_hz``, quantised as MAVLink carries it
 (1e-7 deg, cm/s, cdeg); ``radio.LeaderLink`` drops messages in bursts and delays the rest by
-``latency_s``; the autopilot's own ``LeaderTracker`` (same class, same settings as
-``autopilot.leader_input``) turns the arrivals into an estimate extrapolated to the tick. The
-simulator has no failsafe: between fixes the estimate stays extrapolated (at most 0.5 s ahead,
-as the autopilot's) instead of switching to HOLD.
+``latency_s``; the autopilot's own ``LeaderTracker`` (same class, fed as
+``autopilot.leader_input`` feeds it in real time: a fix taken as LEAD_LATENCY_S older than its
+arrival, extrapolated at most LEAD_EXTRAP_S) turns the arrivals into an estimate at the tick.
+The simulator has no failsafe: between fixes the estimate stays extrapolated instead of
+switching to HOLD after FS_LEAD_TMO_S.
 """
 
 from __future__ import annotations
@@ -22,16 +23,16 @@ from autopilot.leader_tracker import LeaderTracker
 from sitl_plant.impairments import LeaderLinkImpairment
 from sitl_plant.physics.radio import LeaderLink
 
-MAX_EXTRAPOLATION_S = 0.5  # as autopilot/leader_input.py's tracker
-
-
 class LeaderFeed:
-    def __init__(self, cfg: LeaderLinkImpairment, follower_index: int, origin: GeoOrigin, leader_path) -> None:
+    def __init__(self, cfg: LeaderLinkImpairment, follower_index: int, origin: GeoOrigin, leader_path,
+                 extrapolation_s: float, latency_s: float) -> None:
+        """extrapolation_s, latency_s: the autopilot's LEAD_EXTRAP_S and LEAD_LATENCY_S."""
         self.cfg = cfg
         self.link = LeaderLink(cfg, follower_index) if cfg.enabled else None
         self.origin = origin
         self.path = leader_path
-        self.tracker = LeaderTracker(origin, timeout_s=math.inf, max_extrapolation_s=MAX_EXTRAPOLATION_S)
+        self.latency_s = latency_s
+        self.tracker = LeaderTracker(origin, timeout_s=math.inf, max_extrapolation_s=extrapolation_s)
         self._next_send = 0
         self._in_flight: list[tuple[float, int, tuple]] = []  # (arrival time, n, message fields)
         self.delivered = 0
@@ -49,8 +50,9 @@ class LeaderFeed:
             self._next_send += 1
         while self._in_flight and self._in_flight[0][0] <= t_s + 1e-9:
             t_rx, _, (lat, lon, vx, vy, hdg, r) = heapq.heappop(self._in_flight)
-            self.tracker.on_global_position_int(t_rx, lat, lon, vx, vy, hdg)
-            self.tracker.on_attitude(t_rx, r)
+            t_fix = t_rx - self.latency_s  # as autopilot/leader_input.py in real time
+            self.tracker.on_global_position_int(t_fix, lat, lon, vx, vy, hdg)
+            self.tracker.on_attitude(t_fix, r)
             self.delivered += 1
         return self.tracker.estimate(t_s)
 
