@@ -40,7 +40,7 @@ def test_lockstep_formation_matches_in_process_simulator(tmp_path):
         r = ref[str(vid)]
         for key in ("peak_u", "settle_distance_s", "settle_angle_s", "peak_tau_u", "tv_tau_u", "tv_tau_r"):
             assert got[key] == pytest.approx(r[key], rel=0.05), (vid, key, got[key], r[key])
-        assert got["rms_distance_m"] < 0.05 and abs(got["rms_distance_m"] - r["rms_distance_m"]) < 0.01
+        assert got["rms_distance_m"] < 0.01 and abs(got["rms_distance_m"] - r["rms_distance_m"]) < 0.005, (vid, got, r)
 
 
 def test_leader_lost_failsafe_then_resume(tmp_path):
