@@ -1,7 +1,7 @@
 """``usv-sim``: in-process simulation of formation scenarios.
 
     usv-sim run SCENARIO [--preset paper|practical] [--set key=value ...] --out DIR
-    usv-sim reproduce --out DIR [--jobs N] [--quick]
+    usv-sim reproduce --out DIR [--jobs N] [--quick] [--robustness]
     usv-sim robustness --out DIR [--jobs N] [--quick] [--cells a,b] [--poses N]
     usv-sim list                 built-in scenarios and their presets
     usv-sim params               the controller parameter table (markdown)
@@ -53,7 +53,7 @@ def cmd_run(args) -> int:
 def cmd_reproduce(args) -> int:
     from .reproduce import reproduce
 
-    return reproduce(args.out, jobs=args.jobs, quick=args.quick)
+    return reproduce(args.out, jobs=args.jobs, quick=args.quick, robustness=args.robustness)
 
 
 def cmd_robustness(args) -> int:
@@ -97,6 +97,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True)
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
     p.add_argument("--quick", action="store_true", help="shorter runs and fewer sweep points (smoke test)")
+    p.add_argument("--robustness", action="store_true", help="also the robustness envelope (section 7; long)")
     p.set_defaults(fn=cmd_reproduce)
     b = sub.add_parser("robustness", help="success rate and errors under impairments, random poses -> ROBUSTNESS.md")
     b.add_argument("--out", required=True)

@@ -127,6 +127,7 @@ def write_report(out: Path, results: list[dict], quick: bool, elapsed_s: float, 
     _rates(w, out, results)
     _practical(w, out, results)
     _batch(w, out, results)
+    _robustness(w, out)
     p = out / "REPORT.md"
     p.write_text("\n".join(L) + "\n")
     return p
@@ -391,3 +392,16 @@ def _batch(w, out: Path, results: list[dict]) -> None:
         for scn, r in failures[:20]:
             w(f"- {scn} #{r['tag']['value']} (practical): {_verdict(r)}; `{_sets(r)}`")
         w("")
+
+
+def _robustness(w, out: Path) -> None:
+    """Section 7: the envelope, when ``usv-sim reproduce --robustness`` (or ``usv-sim robustness
+    --out DIR/robustness``) wrote one beside this report."""
+    src = out / "robustness" / "ROBUSTNESS.md"
+    w("## 7. Robustness envelope (sensing, leader link, thrusters, hull model)\n")
+    if not src.exists():
+        w("Not run with this report: `usv-sim reproduce --robustness` (or `usv-sim robustness --out "
+          f"{out}/robustness`) adds it here.\n")
+        return
+    for line in src.read_text().splitlines()[1:]:
+        w(line.replace("](robustness_", "](robustness/robustness_"))

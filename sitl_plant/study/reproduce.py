@@ -31,7 +31,9 @@ def _progress(done: int, total: int, t0: float, label: str = "reproduce") -> Non
         sys.stderr.write(f"{label}: {done}/{total} runs, {el:.0f}s elapsed\n")
 
 
-def reproduce(out_dir: str, jobs: int | None = None, quick: bool = False) -> int:
+def reproduce(out_dir: str, jobs: int | None = None, quick: bool = False, robustness: bool = False) -> int:
+    """The plan of plan.py -> REPORT.md; with ``robustness`` also the envelope of robustness.py
+    (into DIR/robustness/), which REPORT.md then carries as its section 7."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     plan = make_plan(out, quick)
@@ -47,6 +49,10 @@ def reproduce(out_dir: str, jobs: int | None = None, quick: bool = False) -> int
     if sys.stderr.isatty():
         sys.stderr.write("\n")
     (out / "all_metrics.json").write_text(json.dumps(clean_json(results), indent=1) + "\n")
+    if robustness:
+        from .robustness import robustness as run_robustness
+
+        run_robustness(str(out / "robustness"), jobs=jobs, quick=quick)
     path = write_report(out, results, quick=quick, elapsed_s=time.time() - t0, workers=workers)
     print(f"wrote {path}")
     return 0
