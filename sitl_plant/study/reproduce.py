@@ -16,19 +16,9 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 from .plan import make_plan
+from .progress import progress as _progress
 from .report import write_report
 from .runner import clean_json, run_job
-
-
-def _progress(done: int, total: int, t0: float, label: str = "reproduce") -> None:
-    el = time.time() - t0
-    eta = el / max(done, 1) * (total - done)
-    if sys.stderr.isatty():
-        bar = "#" * int(30 * done / total)
-        sys.stderr.write(f"\r{label} [{bar:<30}] {done}/{total}  {el:5.0f}s elapsed, ~{eta:4.0f}s left")
-        sys.stderr.flush()
-    elif done == total or done % max(total // 10, 1) == 0:
-        sys.stderr.write(f"{label}: {done}/{total} runs, {el:.0f}s elapsed\n")
 
 
 def reproduce(out_dir: str, jobs: int | None = None, quick: bool = False, robustness: bool = False) -> int:

@@ -19,7 +19,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 from .plan import QUICK_DURATION_S, SCENARIOS, _random_pose
-from .reproduce import _progress
+from .progress import progress as _progress
 from .robustness_cells import CELLS, CELLS_BY_NAME, LAWS
 from .runner import Job, clean_json, run_job
 
