@@ -15,7 +15,7 @@ MAVPROXY = shutil.which("mavproxy.py", path=str(Path(sys.executable).parent))
 
 class MavProxy:
     def __init__(self, port: int, target_system: int, cwd: Path) -> None:
-        assert MAVPROXY, "MAVProxy is a dev dependency"
+        assert MAVPROXY, "MAVProxy comes with the interop extra (deploy/test.sh installs it)"
         self.proc = subprocess.Popen([sys.executable, MAVPROXY, f"--master=udpin:127.0.0.1:{port}",
                                       f"--target-system={target_system}", "--cmd=set heartbeat 0;"], cwd=cwd,
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)

@@ -305,7 +305,7 @@ def test_mavproxy_recognises_vessels_and_reads_their_parameters(tmp_path):
     from pathlib import Path
 
     mavproxy = shutil.which("mavproxy.py", path=str(Path(sys.executable).parent))
-    assert mavproxy, "MAVProxy is a dev dependency"
+    assert mavproxy, "MAVProxy comes with the interop extra (deploy/test.sh installs it)"
     port = free_port()
     logs = tmp_path / "logs"
     logs.mkdir()

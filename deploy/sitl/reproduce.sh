@@ -5,7 +5,7 @@
 #   deploy/sitl/reproduce.sh [--out DIR] [--quick] [--jobs N]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
-"$root/deploy/bootstrap.sh" dev
+"$root/deploy/bootstrap.sh" sim
 cd "$root"
 args=("$@")
 case " $* " in

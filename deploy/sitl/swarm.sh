@@ -7,6 +7,6 @@
 # Ctrl-C (or SIGTERM, or the end of --duration) stops everything and prints the summary.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
-"$root/deploy/bootstrap.sh" dev
+"$root/deploy/bootstrap.sh" sitl
 cd "$root"
 exec "$root/.venv/bin/usv-swarm" "$@"
