@@ -5,7 +5,8 @@
     usv-autopilot --config VESSEL.toml --check-config      validate, print, exit 0 (ok) or 2
     usv-autopilot --version
 
-Exit codes: 0 clean stop (SIGINT/SIGTERM: MCAP closed), 2 bad configuration (one line per field).
+Exit codes: 0 clean stop (SIGINT/SIGTERM: MCAP closed), 2 bad configuration (one line per field)
+or another user's mistake (missing file, busy port: one line, no traceback).
 """
 
 from __future__ import annotations
@@ -15,15 +16,15 @@ import logging
 import signal
 import sys
 
-from autopilot import __version__
 from autopilot.config import ConfigError, load
+from autopilot.console_script import add_version_flag, run
 
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="usv-autopilot", description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", help="vessel TOML file")
     ap.add_argument("--check-config", action="store_true", help="validate the configuration and exit")
-    ap.add_argument("--version", action="version", version=f"usv-autopilot {__version__}")
+    add_version_flag(ap)
     ap.add_argument("--sysid", type=int)
     ap.add_argument("--role", choices=("follower", "leader", "virtual-leader"))
     ap.add_argument("--endpoint", action="append", help="MAVLink endpoint (repeatable; replaces the file's list)")
@@ -37,6 +38,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    return run("usv-autopilot", _main, argv)
+
+
+def _main(argv: list[str] | None) -> int:
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr,
                         format="%(asctime)s %(name)s %(levelname)s %(message)s")

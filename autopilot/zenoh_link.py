@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import json
 
+from autopilot.console_script import PortBusy
+
 
 def zenoh_config(listen: list[str], connect: list[str] | None = None):
     import zenoh
@@ -19,9 +21,16 @@ def zenoh_config(listen: list[str], connect: list[str] | None = None):
 
 
 def open_session(listen: list[str], connect: list[str] | None = None):
+    """A zenoh session; a listen endpoint already taken (another instance running) is PortBusy."""
     import zenoh
 
-    return zenoh.open(zenoh_config(listen, connect))
+    try:
+        return zenoh.open(zenoh_config(listen, connect))
+    except zenoh.ZError as exc:
+        if "Address already in use" in str(exc):
+            raise PortBusy(f"zenoh cannot listen on {', '.join(listen)}: address already in use "
+                           "(another swarm or plant on this port? usv-swarm -I N offsets every port)") from exc
+        raise
 
 
 class ZenohLink:

@@ -7,9 +7,11 @@
     usv-gcs formation --sysid N --distance M --angle DEG
     usv-gcs report LOGDIR [--out DIR]
 
-It listens on the UDP port the vehicles send to (udpin; QGroundControl or MAVProxy must not hold
-the same port) and answers each vehicle on the address it heard it from. Exit codes: 0 done,
-1 nothing answered / refused (with the reason), 2 bad arguments.
+--port and --timeout are accepted after the subcommand too. It listens on the UDP port the
+vehicles send to (udpin; QGroundControl or MAVProxy must not hold the same port) and answers each
+vehicle on the address it heard it from. Exit codes: 0 done, 1 nothing answered / refused (with
+the reason), 2 bad arguments or a user's mistake (busy port,
+missing file: one line, no traceback).
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ import struct
 import sys
 import time
 from pathlib import Path
+
+from autopilot.console_script import PortBusy, add_version_flag, run
 
 os.environ.setdefault("MAVLINK20", "1")
 
@@ -246,33 +250,54 @@ def cmd_report(a) -> int:
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="usv-gcs", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--port", type=int, default=14550, help="UDP port the vehicles send to")
-    ap.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for an answer")
+def _global_options(with_defaults: bool) -> argparse.ArgumentParser:
+    """--port and --timeout, accepted before and after the subcommand (``usv-gcs status --port N``,
+    as usv-swarm prints it): after it, only a value actually given overrides the one before."""
+    g = argparse.ArgumentParser(add_help=False)
+
+    def default(value):
+        return value if with_defaults else argparse.SUPPRESS
+
+    g.add_argument("--port", type=int, default=default(14550), help="UDP port the vehicles send to (default 14550)")
+    g.add_argument("--timeout", type=float, default=default(5.0), help="seconds to wait for an answer (default 5)")
+    return g
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="usv-gcs", description=__doc__.split("\n\n")[0], parents=[_global_options(True)])
+    add_version_flag(ap)
     sub = ap.add_subparsers(dest="cmd", required=True)
-    s = sub.add_parser("status")
+    after = [_global_options(False)]
+    s = sub.add_parser("status", parents=after)
     s.add_argument("--once", action="store_true")
     s.add_argument("--listen", type=float, default=3.0, help="--once: seconds to listen")
     s.add_argument("--interval", type=float, default=1.0)
-    p = sub.add_parser("param")
+    p = sub.add_parser("param", parents=after)
     p.add_argument("action", choices=("list", "get", "set"))
     p.add_argument("name", nargs="?")
     p.add_argument("value", nargs="?")
     p.add_argument("--sysid", type=int, required=True)
-    m = sub.add_parser("mode")
+    m = sub.add_parser("mode", parents=after)
     m.add_argument("mode")
     m.add_argument("--sysid", type=int, required=True)
     for c in ("arm", "disarm"):
-        sub.add_parser(c).add_argument("--sysid", type=int, required=True)
-    f = sub.add_parser("formation")
+        sub.add_parser(c, parents=after).add_argument("--sysid", type=int, required=True)
+    f = sub.add_parser("formation", parents=after)
     f.add_argument("--sysid", type=int, required=True)
     f.add_argument("--distance", type=float, required=True)
     f.add_argument("--angle", type=float, required=True, help="degrees from the leader's heading, + starboard")
     r = sub.add_parser("report")
     r.add_argument("logdir")
     r.add_argument("--out")
-    a = ap.parse_args(argv)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run("usv-gcs", _main, argv)
+
+
+def _main(argv: list[str] | None) -> int:
+    a = build_parser().parse_args(argv)
     if a.cmd == "report":
         return cmd_report(a)
     if a.cmd == "param" and ((a.action in ("get", "set") and not a.name) or (a.action == "set" and a.value is None)):
@@ -281,8 +306,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         g = Gcs(a.port, a.timeout)
     except OSError as exc:
-        print(f"usv-gcs: cannot listen on UDP {a.port}: {exc}", file=sys.stderr)
-        return 1
+        raise PortBusy(f"cannot listen on UDP {a.port}: {exc.strerror} (QGroundControl, MAVProxy or another "
+                       "usv-gcs on it?)") from exc
     try:
         fn = {"status": cmd_status, "param": cmd_param, "mode": cmd_mode, "arm": cmd_arm, "disarm": cmd_arm,
               "formation": cmd_formation}[a.cmd]

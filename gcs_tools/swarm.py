@@ -34,6 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
+from autopilot.console_script import add_version_flag, run
+
 BIN = Path(sys.executable).parent
 
 
@@ -163,6 +165,7 @@ def summary_table(log_dir: Path, scenario: str) -> tuple[str, dict, bool]:
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="usv-swarm", description=__doc__.split("\n\n")[0])
+    add_version_flag(ap)
     ap.add_argument("--scenario", default="paper-line")
     ap.add_argument("-n", "--followers", type=int, default=None, help="number of followers (default: the scenario's)")
     ap.add_argument("--lockstep", action="store_true", help="deterministic, faster than real time")
@@ -231,6 +234,10 @@ def run_swarm(a, sw: Swarm, log_dir: Path, scn, ids: list[int], pacing: str, sto
 
 
 def main(argv: list[str] | None = None) -> int:
+    return run("usv-swarm", _main, argv)
+
+
+def _main(argv: list[str] | None) -> int:
     a = build_parser().parse_args(argv)
     from sitl_plant.scenario import ScenarioError, build, dump_toml
 

@@ -21,7 +21,7 @@ vessel has answered that state's tick, or lockstep_timeout; then the tick procee
 commands: never a deadlock). Waiting for the relays too makes a lockstep swarm deterministic: the
 leader telemetry a relay sends for tick k has left before any follower sees tick k + 1.
 SIGINT/SIGTERM: the MCAP is closed with its index, zenoh closed, exit 0.
-Exit codes: 0 clean stop, 2 bad arguments or scenario.
+Exit codes: 0 clean stop, 2 bad arguments or scenario, or a busy zenoh port (one line, no traceback).
 """
 
 from __future__ import annotations
@@ -34,6 +34,7 @@ import threading
 import time
 from collections import deque
 
+from autopilot.console_script import add_version_flag, run
 from autopilot.msgs import SCHEMA_VERSION, Pacing, PlantTick, SimClock
 
 from .core import PlantCore, PlantSettings
@@ -214,6 +215,7 @@ def _record_measured(rec, measured, t_ns: int, wall: int) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="usv-plant", description=__doc__.split("\n\n")[0])
+    add_version_flag(ap)
     ap.add_argument("--scenario", required=True, help="built-in name or TOML file")
     ap.add_argument("--preset", default=None, help="preset table of the scenario (default: practical, when present)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
@@ -230,6 +232,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    return run("usv-plant", _main, argv)
+
+
+def _main(argv: list[str] | None) -> int:
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr,
                         format="%(asctime)s %(name)s %(levelname)s %(message)s")

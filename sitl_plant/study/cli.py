@@ -6,7 +6,8 @@
     usv-sim list                 built-in scenarios and their presets
     usv-sim params               the controller parameter table (markdown)
 
-Exit codes: 0 success (run: stable), 2 bad input (scenario, preset, override), 3 run unstable.
+Exit codes: 0 success (run: stable), 2 bad input (scenario, preset, override) or another user's
+mistake (missing file, closed pipe, missing extra: one line, no traceback), 3 run unstable.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import argparse
 import json
 import sys
 
+from autopilot.console_script import add_version_flag, run
 from sitl_plant.scenario import ScenarioError, builtin_names, load_document
 
 
@@ -84,6 +86,7 @@ def cmd_params(args) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="usv-sim", description=__doc__.split("\n\n")[0])
+    add_version_flag(ap)
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="simulate one scenario")
     r.add_argument("scenario", help="built-in name (paper-line, paper-circle) or a TOML file")
@@ -112,6 +115,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    return run("usv-sim", _main, argv)
+
+
+def _main(argv: list[str] | None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.fn(args)

@@ -1,0 +1,75 @@
+"""What a SITL user tries first on every console script: --version, global options after the
+subcommand, and a user's mistake told in one line with exit code 2, never a traceback."""
+
+import os
+import socket
+import subprocess
+import tomllib
+
+import pytest
+
+from conftest import ROOT, cli
+from plantproc import free_port
+
+SCRIPTS = sorted(tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"])
+
+
+def _run(*argv, **kw):
+    return subprocess.run([cli(argv[0]), *argv[1:]], capture_output=True, text=True, timeout=60, **kw)
+
+
+def _one_line_mistake(p, *words):
+    assert p.returncode == 2, (p.returncode, p.stderr)
+    assert "Traceback" not in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
+    for w in words:
+        assert w in p.stderr, p.stderr
+
+
+@pytest.mark.parametrize("script", SCRIPTS)
+def test_every_console_script_has_version(script):
+    from importlib.metadata import version
+
+    p = _run(script, "--version")
+    assert p.returncode == 0 and p.stdout.strip() == f"{script} {version('usv-formation-autopilot')}", p
+
+
+def test_gcs_global_options_after_the_subcommand():
+    port = free_port()
+    p = _run("usv-gcs", "status", "--port", str(port), "--once", "--listen", "0.3")
+    assert p.returncode == 1 and f"no vehicle heard on UDP port {port}" in p.stderr, p.stderr
+    before = _run("usv-gcs", "--port", str(port), "status", "--once", "--listen", "0.3")
+    assert before.returncode == 1 and f"UDP port {port}" in before.stderr, "still accepted before it"
+
+
+def test_gcs_busy_port_is_one_line():
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+        p = _run("usv-gcs", "status", "--port", str(port), "--once")
+    _one_line_mistake(p, "cannot listen on UDP", str(port))
+
+
+def test_plant_busy_zenoh_port_is_one_line():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        p = _run("usv-plant", "--scenario", "paper-line", "--zenoh", f"tcp/127.0.0.1:{s.getsockname()[1]}")
+    _one_line_mistake(p, "address already in use", "-I")
+
+
+def test_missing_files_are_one_line(tmp_path):
+    _one_line_mistake(_run("usv-sim", "run", str(tmp_path / "nope.toml"), "--out", str(tmp_path / "o")), "not found")
+    _one_line_mistake(_run("usv-plant", "--scenario", str(tmp_path / "nope.toml")), "not found")
+    _one_line_mistake(_run("usv-autopilot", "--config", str(tmp_path / "nope.toml")), "nope.toml")
+
+
+def test_output_into_a_closed_pipe_is_one_line():
+    """`usv-sim params | head -1`: the reader is gone before the table is written."""
+    r, w = os.pipe()
+    os.close(r)
+    try:
+        p = subprocess.run([cli("usv-sim"), "params"], stdout=w, stderr=subprocess.PIPE, text=True, timeout=60)
+    finally:
+        os.close(w)
+    _one_line_mistake(p, "broken pipe")
+
