@@ -1,8 +1,9 @@
 """``usv-swarm`` (behind ``deploy/sitl/swarm.sh``): launch a whole SITL formation.
 
-    usv-swarm [--scenario paper-line|paper-circle|FILE] [-n N] [--lockstep] [--speedup X]
-              [--duration S] [--log-dir DIR] [--gcs-port 14550] [--zenoh-port 7447]
-              [--peer-base-port 14600]
+    usv-swarm [--scenario paper-line|paper-circle|FILE] [-n/--count N] [-I N] [--lockstep]
+              [--speedup X] [--duration S] [--log-dir DIR] [--out udp:HOST:PORT ...]
+              [-L lat,lon[,alt,heading]] [-w/--wipe] [--state-dir DIR]
+              [--gcs-port 14550] [--zenoh-port 7447] [--peer-base-port 15600]
 
 Starts, each with its own config file and log in the run's log directory:
   the plant (usv-plant, scenario written to DIR/scenario.toml with N followers),
@@ -13,6 +14,12 @@ SIGTERM or the end of --duration. Then it stops every process it started (by PID
 first, then the plant), waits for their logs to close, and prints a summary per follower from
 the MCAP logs (also DIR/metrics.json). A process that dies early is reported with the tail of
 its output and the exit code is 1.
+
+Instances (-I N): every port moves, 10 per instance as in ArduPilot (layout in
+gcs_tools/swarm_instance.py), and a busy port stops the swarm before anything starts. --out adds
+MAVLink outputs to every vessel. Parameters persist per instance between runs (ArduPilot's
+eeprom): in instance-<I>/ next to the run folder (logs/instance-0/); -w/--wipe resets them.
+-L/--home moves the local frame's origin (and, with a heading, turns the scene to it).
 
 N other than the scenario's own follower count generates a V: follower i at 6 (i // 2 + 1) m,
 +-135 deg from the leader's heading (starboard for even i), starting 3 m behind its slot.
@@ -35,6 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from autopilot.console_script import add_version_flag, run
+from gcs_tools.swarm_instance import Home, InstancePorts, extra_outputs, parameter_dir
 
 BIN = Path(sys.executable).parent
 
@@ -78,7 +86,7 @@ def formation_doc(scenario: str, n: int | None) -> dict:
 
 
 def vessel_toml(sysid: int, role: str, endpoints: list[str], zenoh_port: int, pacing: str, log_dir: Path,
-                origin: tuple[float, float], params: dict, time_scale: float = 1.0) -> str:
+                origin: tuple[float, float], params: dict, time_scale: float = 1.0, param_dir: Path | None = None) -> str:
     eps = ", ".join(json.dumps(e) for e in endpoints)
     # SITL: arm at the first tick the pre-arm checks pass; the plant's state is RTK-grade truth; the
     # hulls run on the simulated battery (a virtual leader has none)
@@ -88,7 +96,7 @@ def vessel_toml(sysid: int, role: str, endpoints: list[str], zenoh_port: int, pa
             f"[state]\nfix_type = \"rtk_fixed\"\n"
             f"[mavlink]\nendpoints = [{eps}]\n[zenoh]\nendpoint = \"tcp/127.0.0.1:{zenoh_port}\"\n"
             f"[loop]\nrate_hz = 50.0\npacing = \"{pacing}\"\ntime_scale = {time_scale!r}\n[paths]\nlog_dir = \"{log_dir}\"\n"
-            f"param_file = \"{log_dir}/params-{sysid}.json\"\n[geodesy]\norigin_lat_deg = {origin[0]!r}\n"
+            f"param_file = \"{param_dir or log_dir}/params-{sysid}.json\"\n[geodesy]\norigin_lat_deg = {origin[0]!r}\n"
             f"origin_lon_deg = {origin[1]!r}\n[params]\n{prm}\n")
 
 
@@ -167,40 +175,60 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="usv-swarm", description=__doc__.split("\n\n")[0])
     add_version_flag(ap)
     ap.add_argument("--scenario", default="paper-line")
-    ap.add_argument("-n", "--followers", type=int, default=None, help="number of followers (default: the scenario's)")
+    ap.add_argument("-n", "--count", "--followers", dest="followers", type=int, default=None,
+                    help="number of followers (default: the scenario's)")
+    ap.add_argument("-I", "--instance", type=int, default=0,
+                    help="instance number: every port + 10 I (peers + 100 I), so swarms never cross")
+    ap.add_argument("--out", action="append", default=[], metavar="URL",
+                    help="extra MAVLink output of every vessel, e.g. udp:127.0.0.1:14551 (repeatable)")
+    ap.add_argument("-L", "--home", type=Home.parse, default=None, metavar="LAT,LON[,ALT,HEADING]",
+                    help="origin of the local frame (deg); HEADING (deg from north) turns the scene; ALT is ignored")
+    ap.add_argument("-w", "--wipe", action="store_true", help="reset the saved parameters of this instance")
+    ap.add_argument("--state-dir", default=None, help="where parameters persist (default: instance-<I>/ beside the run)")
     ap.add_argument("--lockstep", action="store_true", help="deterministic, faster than real time")
     ap.add_argument("--speedup", type=float, default=1.0, help="real time: sim seconds per wall second")
     ap.add_argument("--duration", type=float, default=None, help="sim seconds (default: until Ctrl-C)")
     ap.add_argument("--log-dir", default=None, help="default logs/<timestamp>/")
-    ap.add_argument("--gcs-port", type=int, default=14550)
-    ap.add_argument("--zenoh-port", type=int, default=7447)
-    ap.add_argument("--peer-base-port", type=int, default=14600, help="follower i listens for the leader on base + sysid")
+    ap.add_argument("--gcs-port", type=int, default=14550, help="instance 0's GCS port")
+    ap.add_argument("--zenoh-port", type=int, default=7447, help="instance 0's zenoh port")
+    ap.add_argument("--peer-base-port", type=int, default=15600,
+                    help="instance 0: follower <sysid> listens for the leader on base + sysid")
     return ap
 
 
-def write_configs(a, log_dir: Path, scn, pacing: str) -> list[int]:
-    """One vessel file per process: the relay of the plant's kinematic leader (sending to the GCS
-    and to every follower's peer port) and one per follower; returns the follower ids."""
+def parse_args(argv: list[str] | None):
+    """build_parser().parse_args, with the value after -L/--home kept even when it starts with a
+    minus (a southern latitude: ``-L -35.36,149.16``, as sim_vehicle.py takes it)."""
+    rest, out = list(sys.argv[1:] if argv is None else argv), []
+    while rest:
+        arg = rest.pop(0)
+        out.append(f"--home={rest.pop(0)}" if arg in ("-L", "--home") and rest else arg)
+    return build_parser().parse_args(out)
+
+
+def write_configs(a, log_dir: Path, scn, pacing: str, ports: InstancePorts, param_dir: Path) -> list[int]:
+    """One vessel file per process: the relay of the plant's kinematic leader (sending to the GCS,
+    the --out URLs and every follower's peer port) and one per follower; returns the follower ids."""
     scale = 1.0 if a.lockstep else float(a.speedup)  # the autopilots keep sim-time rates and ages
     origin = (scn.plant["origin_lat_deg"], scn.plant["origin_lon_deg"])
     ids = [f.vessel_id for f in scn.followers]
-    peer = {vid: a.peer_base_port + vid for vid in ids}
-    gcs = f"udpout:127.0.0.1:{a.gcs_port}"
+    gcs = [f"udpout:127.0.0.1:{ports.gcs_port}"] + extra_outputs(a.out)
     (log_dir / f"vessel-{scn.leader_id}.toml").write_text(vessel_toml(
-        scn.leader_id, "virtual-leader", [gcs] + [f"udpout:127.0.0.1:{peer[v]}" for v in ids], a.zenoh_port, pacing,
-        log_dir, origin, {}, scale))
+        scn.leader_id, "virtual-leader", gcs + [f"udpout:127.0.0.1:{ports.peer_port(v)}" for v in ids],
+        ports.zenoh_port, pacing, log_dir, origin, {}, scale, param_dir))
     for f in scn.followers:
         (log_dir / f"vessel-{f.vessel_id}.toml").write_text(vessel_toml(
-            f.vessel_id, "follower", [gcs, f"udpin:127.0.0.1:{peer[f.vessel_id]}"], a.zenoh_port, pacing, log_dir,
-            origin, {"FOLL_SYSID": scn.leader_id, "FORM_DIST_M": f.geometry.dist_m,
-                     "FORM_ANG_DEG": math.degrees(f.geometry.angle_rad)}, scale))
+            f.vessel_id, "follower", gcs + [f"udpin:127.0.0.1:{ports.peer_port(f.vessel_id)}"], ports.zenoh_port,
+            pacing, log_dir, origin, {"FOLL_SYSID": scn.leader_id, "FORM_DIST_M": f.geometry.dist_m,
+                                      "FORM_ANG_DEG": math.degrees(f.geometry.angle_rad)}, scale, param_dir))
     return ids
 
 
-def run_swarm(a, sw: Swarm, log_dir: Path, scn, ids: list[int], pacing: str, stop_flag: dict) -> int:
+def run_swarm(a, sw: Swarm, log_dir: Path, scn, ids: list[int], pacing: str, stop_flag: dict,
+              ports: InstancePorts) -> int:
     """Start the plant, the leader's relay and the followers; wait for the end; 0, or 1 if one died."""
     plant_argv = [_cmd("usv-plant"), "--scenario", str(log_dir / "scenario.toml"), "--zenoh",
-                  f"tcp/127.0.0.1:{a.zenoh_port}", "--pacing", pacing, "--speedup", str(a.speedup), "--mcap",
+                  f"tcp/127.0.0.1:{ports.zenoh_port}", "--pacing", pacing, "--speedup", str(a.speedup), "--mcap",
                   str(log_dir / "plant.mcap"), "--wait-autopilots", str(len(ids)), "--wait-timeout", "60"]
     if a.duration:
         plant_argv += ["--duration", str(a.duration)]
@@ -213,8 +241,9 @@ def run_swarm(a, sw: Swarm, log_dir: Path, scn, ids: list[int], pacing: str, sto
             sw.wait_ready(name, p, log_dir / f"autopilot-{vid}.log")
         sw.wait_ready("plant", plant, log_dir / "plant.log")
         print(f"ready: {len(ids)} followers + leader {scn.leader_id} ({pacing}), logs in {log_dir}")
-        print(f"  ground station: QGroundControl on UDP {a.gcs_port}, or "
-              f"mavproxy.py --master=udpin:127.0.0.1:{a.gcs_port}, or usv-gcs status --port {a.gcs_port}", flush=True)
+        print(f"  ground station: QGroundControl on UDP {ports.gcs_port}, or "
+              f"mavproxy.py --master=udpin:127.0.0.1:{ports.gcs_port}, or usv-gcs status --port {ports.gcs_port}",
+              flush=True)
         while stop_flag["sig"] is None:
             dead = sw.dead()
             if dead:
@@ -233,25 +262,40 @@ def run_swarm(a, sw: Swarm, log_dir: Path, scn, ids: list[int], pacing: str, sto
     return 0
 
 
+def prepare(a, log_dir: Path):
+    """The scenario at its home, the instance's ports (checked free) and parameter folder, the
+    vessel files: (scenario, follower ids, ports). Raises UserMistake, ScenarioError, ValueError."""
+    from sitl_plant.scenario import build, dump_toml
+
+    doc = formation_doc(a.scenario, a.followers)
+    if a.home is not None:
+        a.home.apply(doc)
+    scn = build(copy.deepcopy(doc))
+    ports = InstancePorts.of(a.instance, a.gcs_port, a.zenoh_port, a.peer_base_port)
+    ports.check_free([f.vessel_id for f in scn.followers])
+    extra_outputs(a.out)  # a bad --out is a mistake found before anything is written
+    param_dir = parameter_dir(log_dir, a.instance, a.state_dir, a.wipe)
+    (log_dir / "scenario.toml").write_text(dump_toml(doc))
+    ids = write_configs(a, log_dir, scn, "lockstep" if a.lockstep else "realtime", ports, param_dir)
+    return scn, ids, ports
+
+
 def main(argv: list[str] | None = None) -> int:
     return run("usv-swarm", _main, argv)
 
 
 def _main(argv: list[str] | None) -> int:
-    a = build_parser().parse_args(argv)
-    from sitl_plant.scenario import ScenarioError, build, dump_toml
+    a = parse_args(argv)
+    from sitl_plant.scenario import ScenarioError
 
     log_dir = Path(a.log_dir or Path("logs") / datetime.now().strftime("%Y%m%d-%H%M%S")).resolve()
     log_dir.mkdir(parents=True, exist_ok=True)
     try:
-        doc = formation_doc(a.scenario, a.followers)
-        scn = build(copy.deepcopy(doc))
+        scn, ids, ports = prepare(a, log_dir)
     except (ScenarioError, ValueError) as exc:
         print(f"usv-swarm: error: {exc}", file=sys.stderr)
         return 2
-    (log_dir / "scenario.toml").write_text(dump_toml(doc))
     pacing = "lockstep" if a.lockstep else "realtime"
-    ids = write_configs(a, log_dir, scn, pacing)
     sw = Swarm(a)
     stop_flag = {"sig": None}
 
@@ -261,7 +305,7 @@ def _main(argv: list[str] | None) -> int:
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     try:
-        rc = run_swarm(a, sw, log_dir, scn, ids, pacing, stop_flag)
+        rc = run_swarm(a, sw, log_dir, scn, ids, pacing, stop_flag, ports)
     finally:
         sw.stop_all()
     bad = [(n, p.returncode) for n, p, _ in sw.procs if p.returncode not in (0, None)]

@@ -61,6 +61,8 @@ def test_missing_files_are_one_line(tmp_path):
     _one_line_mistake(_run("usv-sim", "run", str(tmp_path / "nope.toml"), "--out", str(tmp_path / "o")), "not found")
     _one_line_mistake(_run("usv-plant", "--scenario", str(tmp_path / "nope.toml")), "not found")
     _one_line_mistake(_run("usv-autopilot", "--config", str(tmp_path / "nope.toml")), "nope.toml")
+    _one_line_mistake(_run("usv-swarm", "--scenario", str(tmp_path / "nope.toml"), "--log-dir", str(tmp_path / "r")),
+                      "not found")
 
 
 def test_output_into_a_closed_pipe_is_one_line():
@@ -73,3 +75,11 @@ def test_output_into_a_closed_pipe_is_one_line():
         os.close(w)
     _one_line_mistake(p, "broken pipe")
 
+
+@pytest.mark.parametrize("flag, value, words", [("--out", "tcpin:0.0.0.0:5760", ["--out"]),
+                                                ("-L", "59.4,banana", ["-L/--home"]),
+                                                ("-I", "100", ["-I/--instance"])])
+def test_swarm_bad_flags_are_one_line(tmp_path, flag, value, words):
+    p = _run("usv-swarm", flag, value, "--log-dir", str(tmp_path / "r"), "--lockstep", "--duration", "1")
+    _one_line_mistake(p, *words)
+    assert not (tmp_path / "r" / "pids.json").exists(), "nothing was started"

@@ -98,7 +98,8 @@ def test_gcs_against_a_running_swarm_formation_change_is_smooth(tmp_path):
             f"{name} (pid {pid}) left behind after Ctrl-C"
     lg = {x.sysid: x for x in follower_logs(log)}[2]
     assert float(lg.params["FORM_DIST_M"]) == 9.0, "the change was persisted"
-    assert json.loads((log / "params-2.json").read_text())["FORM_DIST_M"] == 9.0
+    kept = tmp_path / "instance-0" / "params-2.json"  # beside the run folder, for the next run of instance 0
+    assert json.loads(kept.read_text())["FORM_DIST_M"] == 9.0
     ok = np.isfinite(lg.dist_m)
     t, d, u = lg.t_s[ok], lg.dist_m[ok], lg.state[ok, 3]
     # the slot moved from (5 m, 90 deg) to (9 m, 120 deg): the follower reaches it ...
