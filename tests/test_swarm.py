@@ -156,3 +156,63 @@ def test_lockstep_swarm_is_deterministic(tmp_path):
     assert not differ, f"channels that differ between two identical lockstep runs: {differ}"
     assert a[("plant.mcap", "usv/2/state")][1] == 2001, "every physics tick recorded"
     assert a[("autopilot-1.mcap", "usv/1/status")][1] == 1001, "the relay served every state tick"
+
+
+def _mavlink_sysids(sock, stop) -> set[int]:
+    """Source sysids of the MAVLink 2 frames arriving on sock (one frame per datagram) until stop."""
+    seen = set()
+    while not stop.is_set():
+        try:
+            data = sock.recv(512)
+        except OSError:
+            continue
+        if len(data) > 5 and data[0] == 0xFD:
+            seen.add(data[5])
+    return seen
+
+
+def test_two_instances_at_once_never_cross(tmp_path):
+    """Two lockstep swarms at once on the same base ports, instances 0 and 1, with different
+    follower counts: both converge, each GCS port hears only its own vessels, and neither plant
+    rejected a command or waited in vain (what a crossing swarm's commands cause)."""
+    import socket
+    import threading
+
+    from mcap.reader import make_reader
+
+    gbase, zbase, pbase = free_port(), free_port(), 24000 + (os.getpid() % 150) * 250
+    counts = {0: 2, 1: 3}
+    socks, stop, heard, threads = {}, threading.Event(), {}, []
+    for i in counts:
+        socks[i] = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        socks[i].bind(("127.0.0.1", gbase + 10 * i))  # the instance's GCS port, as a ground station would
+        socks[i].settimeout(0.2)
+        threads.append(threading.Thread(target=lambda i=i: heard.__setitem__(i, _mavlink_sysids(socks[i], stop))))
+        threads[-1].start()
+    procs = {i: subprocess.Popen([str(ROOT / "deploy" / "sitl" / "swarm.sh"), "-I", str(i), "--count", str(n),
+                                  "--lockstep", "--duration", "40", "--log-dir", str(tmp_path / f"run{i}"),
+                                  "--gcs-port", str(gbase), "--zenoh-port", str(zbase), "--peer-base-port", str(pbase)],
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for i, n in counts.items()}
+    try:
+        out = {i: p.communicate(timeout=400) for i, p in procs.items()}
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.kill()
+        stop.set()
+        for t in threads:
+            t.join()
+        for s in socks.values():
+            s.close()
+    for i, n in counts.items():
+        (stdout, stderr), p = out[i], procs[i]
+        assert p.returncode == 0, f"instance {i}: " + stdout[-2000:] + stderr[-3000:]
+        rows = [l for l in stdout.splitlines() if l.strip() and l.split()[0].isdigit()]
+        assert len(rows) == n and all(l.rstrip().endswith("yes") for l in rows), stdout
+        assert heard[i] == set(range(1, n + 2)), f"GCS port of instance {i} heard sysids {sorted(heard[i])}"
+        with open(tmp_path / f"run{i}" / "plant.mcap", "rb") as f:
+            meta = {m.name: m.metadata for m in make_reader(f).iter_metadata()}
+        counters = {k: int(v) for k, v in meta["counters"].items()}
+        assert not {k: v for k, v in counters.items() if k.startswith("rejected") and v}, counters
+        assert counters.get("lockstep_timeouts", 0) == 0, counters
