@@ -1,20 +1,55 @@
 """Local NED <-> WGS-84 geodetic, shared by the plant and the autopilot.
 
-Tangent-plane approximation about a geodetic origin, using the WGS-84 meridian radius M and
-prime-vertical radius N at the origin latitude:
+The local frame is the tangent plane at a geodetic origin on the ellipsoid (North, East, Down),
+and a vessel is a point on the ellipsoid's surface (height 0): its local (x_n, y_e) are the
+North and East components of its ECEF offset from the origin, rotated into NED (the standard
+geodetic -> ECEF -> NED chain, as pymap3d's geodetic2ned with both heights 0). Down is not kept:
+it is the drop of the surface below the plane, x^2/2R, 2 m at 5 km.
 
-    lat = lat0 + x_n / M,       lon = lon0 + y_e / (N cos lat0)
+    to_local:    closed form (geodetic -> ECEF -> NED, take N and E)
+    to_geodetic: the surface point whose N, E are the given ones: ECEF of origin + (N, E, D)
+                 with D corrected once by the height found there, then ECEF -> geodetic
+                 (fixed-point iteration on latitude, four steps); about 8 us, against 1.5 us
+                 for the former formula
 
-Error below 1 cm over a few km, which is the size of a SITL formation area.
+Accuracy (tests/test_geodesy.py, against pymap3d): the tangent plane to about 1e-9 m at 1 and
+5 km in every direction (tested to 1e-6 m; 10 km is no different), the round trip likewise.
+Against geodesic distance and azimuth from the origin (Vincenty; an azimuthal-equidistant frame
+such as PX4's map projection) the tangent plane differs by about s^3 / (6 R^2): 0.004 mm at 1 km,
+0.5 mm at 5 km, 4 mm at 10 km. The former equirectangular approximation (lat = lat0 + x/M,
+lon = lon0 + y/(N cos lat0)) was off by 0.15 m at 1 km and 3.7 m at 5 km away from the meridian:
+it ignored the convergence of the meridians.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 WGS84_A_M = 6378137.0
 WGS84_E2 = 6.69437999014e-3
+
+
+def _ecef(lat_rad: float, lon_rad: float, h_m: float = 0.0) -> tuple[float, float, float]:
+    s, c = math.sin(lat_rad), math.cos(lat_rad)
+    n = WGS84_A_M / math.sqrt(1.0 - WGS84_E2 * s * s)  # prime-vertical radius
+    return (n + h_m) * c * math.cos(lon_rad), (n + h_m) * c * math.sin(lon_rad), (n * (1.0 - WGS84_E2) + h_m) * s
+
+
+def _geodetic(x: float, y: float, z: float) -> tuple[float, float, float]:
+    """ECEF -> (lat rad, lon rad, height m), near the surface and away from the poles (|lat| <= 89
+    deg): each step shrinks the latitude error by about e^2, four give far below 1e-9 m."""
+    p = math.hypot(x, y)
+    lat = math.atan2(z, p * (1.0 - WGS84_E2))
+    for _ in range(4):
+        s = math.sin(lat)
+        n = WGS84_A_M / math.sqrt(1.0 - WGS84_E2 * s * s)
+        h = p / math.cos(lat) - n
+        lat = math.atan2(z, p * (1.0 - WGS84_E2 * n / (n + h)))
+    s = math.sin(lat)
+    n = WGS84_A_M / math.sqrt(1.0 - WGS84_E2 * s * s)
+    return lat, math.atan2(y, x), p / math.cos(lat) - n
 
 
 @dataclass(frozen=True)
@@ -26,22 +61,26 @@ class GeoOrigin:
         if not (-89.0 <= self.lat_deg <= 89.0) or not (-180.0 <= self.lon_deg <= 180.0):
             raise ValueError(f"geodetic origin out of range: lat {self.lat_deg}, lon {self.lon_deg}")
 
-    @property
-    def _radii(self) -> tuple[float, float]:
-        s = math.sin(math.radians(self.lat_deg))
-        w = math.sqrt(1.0 - WGS84_E2 * s * s)
-        n = WGS84_A_M / w
-        m = WGS84_A_M * (1.0 - WGS84_E2) / (w * w * w)
-        return m, n
-
-    def to_geodetic(self, x_n_m: float, y_e_m: float) -> tuple[float, float]:
-        m, n = self._radii
-        lat = self.lat_deg + math.degrees(x_n_m / m)
-        lon = self.lon_deg + math.degrees(y_e_m / (n * math.cos(math.radians(self.lat_deg))))
-        return lat, lon
+    @cached_property
+    def _frame(self) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+        lat, lon = math.radians(self.lat_deg), math.radians(self.lon_deg)
+        return _ecef(lat, lon), (math.sin(lat), math.cos(lat), math.sin(lon), math.cos(lon))
 
     def to_local(self, lat_deg: float, lon_deg: float) -> tuple[float, float]:
-        m, n = self._radii
-        x = math.radians(lat_deg - self.lat_deg) * m
-        y = math.radians(lon_deg - self.lon_deg) * n * math.cos(math.radians(self.lat_deg))
-        return x, y
+        """(x_n_m, y_e_m) of a surface point in the tangent plane at the origin."""
+        (x0, y0, z0), (sp, cp, sl, cl) = self._frame
+        x, y, z = _ecef(math.radians(lat_deg), math.radians(lon_deg))
+        dx, dy, dz = x - x0, y - y0, z - z0
+        return -sp * cl * dx - sp * sl * dy + cp * dz, -sl * dx + cl * dy
+
+    def to_geodetic(self, x_n_m: float, y_e_m: float) -> tuple[float, float]:
+        """(lat_deg, lon_deg) of the surface point whose tangent-plane North, East are given."""
+        (x0, y0, z0), (sp, cp, sl, cl) = self._frame
+        d = (x_n_m * x_n_m + y_e_m * y_e_m) / (2.0 * WGS84_A_M)  # the surface's drop below the plane
+        for _ in range(2):  # ECEF of (N, E, D); D corrected by the height found there (mm -> nm)
+            x = x0 - sp * cl * x_n_m - sl * y_e_m - cp * cl * d
+            y = y0 - sp * sl * x_n_m + cl * y_e_m - cp * sl * d
+            z = z0 + cp * x_n_m - sp * d
+            lat, lon, h = _geodetic(x, y, z)
+            d += h
+        return math.degrees(lat), math.degrees(lon)
