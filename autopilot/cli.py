@@ -15,6 +15,7 @@ import argparse
 import logging
 import signal
 import sys
+from pathlib import Path
 
 from autopilot.config import ConfigError, load
 from autopilot.console_script import add_version_flag, run
@@ -37,6 +38,10 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _absolute(path: str | None) -> str | None:
+    return None if path is None else str(Path(path).resolve())
+
+
 def main(argv: list[str] | None = None) -> int:
     return run("usv-autopilot", _main, argv)
 
@@ -51,7 +56,9 @@ def _main(argv: list[str] | None) -> int:
     over = {k: v for k, v in {
         "vehicle.sysid": args.sysid, "vehicle.role": args.role, "mavlink.endpoints": args.endpoint,
         "zenoh.endpoint": args.zenoh, "loop.rate_hz": args.rate_hz, "loop.pacing": args.pacing,
-        "paths.log_dir": args.log_dir, "paths.param_file": args.param_file}.items() if v is not None}
+        # paths given here are relative to where the command runs (the file's own, to the file)
+        "paths.log_dir": _absolute(args.log_dir), "paths.param_file": _absolute(args.param_file)}.items()
+        if v is not None}
     try:
         cfg = load(args.config, over)
     except ConfigError as exc:
