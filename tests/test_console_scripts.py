@@ -18,11 +18,15 @@ def _run(*argv, **kw):
     return subprocess.run([cli(argv[0]), *argv[1:]], capture_output=True, text=True, timeout=60, **kw)
 
 
-def _one_line_mistake(p, *words):
+def _one_line_mistake(p, *words, after_progress=False):
+    """Exit 2 and one line on stderr (after_progress: one line after usv-sim's progress lines)."""
     assert p.returncode == 2, (p.returncode, p.stderr)
-    assert "Traceback" not in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
+    lines = p.stderr.strip().splitlines()
+    if after_progress:
+        lines = [l for l in lines if not l.endswith("%")]
+    assert "Traceback" not in p.stderr and len(lines) == 1, p.stderr
     for w in words:
-        assert w in p.stderr, p.stderr
+        assert w in lines[0], p.stderr
 
 
 @pytest.mark.parametrize("script", SCRIPTS)
@@ -83,3 +87,14 @@ def test_swarm_bad_flags_are_one_line(tmp_path, flag, value, words):
     p = _run("usv-swarm", flag, value, "--log-dir", str(tmp_path / "r"), "--lockstep", "--duration", "1")
     _one_line_mistake(p, *words)
     assert not (tmp_path / "r" / "pids.json").exists(), "nothing was started"
+
+
+def test_a_missing_optional_extra_is_one_line_naming_it(tmp_path):
+    """Figures need matplotlib (the sim extra), which the main command does not install: hide it."""
+    stub = tmp_path / "no-extras" / "matplotlib"
+    stub.mkdir(parents=True)
+    (stub / "__init__.py").write_text('raise ModuleNotFoundError("No module named \'matplotlib\'", name="matplotlib")\n')
+    env = dict(os.environ, PYTHONPATH=str(stub.parent))
+    p = _run("usv-sim", "run", "paper-circle", "--preset", "practical", "--set", "duration_s=1",
+             "--out", str(tmp_path / "o"), env=env)
+    _one_line_mistake(p, "matplotlib", "deploy/bootstrap.sh sim", after_progress=True)
