@@ -274,6 +274,7 @@ def prepare(a, log_dir: Path):
     ports = InstancePorts.of(a.instance, a.gcs_port, a.zenoh_port, a.peer_base_port)
     ports.check_free([f.vessel_id for f in scn.followers])
     extra_outputs(a.out)  # a bad --out is a mistake found before anything is written
+    log_dir.mkdir(parents=True, exist_ok=True)
     param_dir = parameter_dir(log_dir, a.instance, a.state_dir, a.wipe)
     (log_dir / "scenario.toml").write_text(dump_toml(doc))
     ids = write_configs(a, log_dir, scn, "lockstep" if a.lockstep else "realtime", ports, param_dir)
@@ -289,7 +290,6 @@ def _main(argv: list[str] | None) -> int:
     from sitl_plant.scenario import ScenarioError
 
     log_dir = Path(a.log_dir or Path("logs") / datetime.now().strftime("%Y%m%d-%H%M%S")).resolve()
-    log_dir.mkdir(parents=True, exist_ok=True)
     try:
         scn, ids, ports = prepare(a, log_dir)
     except (ScenarioError, ValueError) as exc:

@@ -86,7 +86,7 @@ def test_output_into_a_closed_pipe_is_one_line():
 def test_swarm_bad_flags_are_one_line(tmp_path, flag, value, words):
     p = _run("usv-swarm", flag, value, "--log-dir", str(tmp_path / "r"), "--lockstep", "--duration", "1")
     _one_line_mistake(p, *words)
-    assert not (tmp_path / "r" / "pids.json").exists(), "nothing was started"
+    assert not (tmp_path / "r").exists(), "nothing was started or written"
 
 
 def test_a_missing_optional_extra_is_one_line_naming_it(tmp_path):
