@@ -13,8 +13,8 @@ from collections.abc import Callable
 
 DISTRIBUTION = "usv-formation-autopilot"
 EXIT_USER_MISTAKE = 2
-# optional imports -> the pyproject.toml extra that installs them
-EXTRA_OF_MODULE = {"matplotlib": "sim", "mavsdk": "interop", "MAVProxy": "interop"}
+# optional imports -> the pyproject.toml extras that install them
+EXTRAS_OF_MODULE = {"matplotlib": ("sim", "gcs"), "mavsdk": ("interop",), "MAVProxy": ("interop",)}
 
 
 class UserMistake(Exception):
@@ -51,9 +51,9 @@ def _mistake_line(exc: BaseException) -> str | None:
         return f"{exc.strerror}: {exc.filename}" if exc.filename else str(exc)
     if isinstance(exc, OSError) and exc.errno == errno.EADDRINUSE:
         return f"port busy: {exc.strerror}"
-    if isinstance(exc, ModuleNotFoundError) and (exc.name or "").split(".")[0] in EXTRA_OF_MODULE:
-        extra = EXTRA_OF_MODULE[exc.name.split(".")[0]]
-        return f"this needs {exc.name}, from the '{extra}' extra: deploy/bootstrap.sh {extra}"
+    if isinstance(exc, ModuleNotFoundError) and (exc.name or "").split(".")[0] in EXTRAS_OF_MODULE:
+        extras = EXTRAS_OF_MODULE[exc.name.split(".")[0]]
+        return f"this needs {exc.name}, from the {'/'.join(extras)} extra: deploy/bootstrap.sh {' '.join(extras)}"
     return None
 
 
