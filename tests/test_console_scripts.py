@@ -98,3 +98,15 @@ def test_a_missing_optional_extra_is_one_line_naming_it(tmp_path):
     p = _run("usv-sim", "run", "paper-circle", "--preset", "practical", "--set", "duration_s=1",
              "--out", str(tmp_path / "o"), env=env)
     _one_line_mistake(p, "matplotlib", "deploy/bootstrap.sh sim", after_progress=True)
+
+
+def test_swarm_on_a_busy_instance_stops_before_starting_anything(tmp_path):
+    """The issue's first finding: a second swarm on the same ports joined the first one's plant."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        zport = s.getsockname()[1]
+        p = _run("usv-swarm", "--zenoh-port", str(zport), "--log-dir", str(tmp_path / "r"), "--lockstep",
+                 "--duration", "1")
+    _one_line_mistake(p, f"zenoh (TCP) port {zport} is in use", "-I N")
+    assert not (tmp_path / "r").exists() and "ready" not in p.stdout
