@@ -175,9 +175,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="usv-swarm", description=__doc__.split("\n\n")[0])
     add_version_flag(ap)
     ap.add_argument("--scenario", default="paper-line")
-    ap.add_argument("-n", "--count", "--followers", dest="followers", type=int, default=None,
+    ap.add_argument("-n", "--count", "--followers", dest="followers", type=int, default=None, metavar="N",
                     help="number of followers (default: the scenario's)")
-    ap.add_argument("-I", "--instance", type=int, default=0,
+    ap.add_argument("-I", "--instance", type=int, default=0, metavar="N",
                     help="instance number: every port + 10 I (peers + 100 I), so swarms never cross")
     ap.add_argument("--out", action="append", default=[], metavar="URL",
                     help="extra MAVLink output of every vessel, e.g. udp:127.0.0.1:14551 (repeatable)")
