@@ -182,7 +182,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--out", action="append", default=[], metavar="URL",
                     help="extra MAVLink output of every vessel, e.g. udp:127.0.0.1:14551 (repeatable)")
     ap.add_argument("-L", "--home", type=Home.parse, default=None, metavar="LAT,LON[,ALT,HEADING]",
-                    help="origin of the local frame (deg); HEADING (deg from north) turns the scene; ALT is ignored")
+                    help="origin of the local frame (deg), or CMAC / HORTEN; HEADING (deg from north) turns the "
+                         "scene; ALT is ignored")
     ap.add_argument("-w", "--wipe", action="store_true", help="reset the saved parameters of this instance")
     ap.add_argument("--state-dir", default=None, help="where parameters persist (default: instance-<I>/ beside the run)")
     ap.add_argument("--lockstep", action="store_true", help="deterministic, faster than real time")

@@ -27,6 +27,9 @@ from autopilot.console_script import PortBusy, UserMistake
 MAX_INSTANCE = 99
 GCS_STEP, ZENOH_STEP, PEER_STEP = 10, 10, 100
 OUT_SCHEMES = ("udpout:", "udp:")
+# -L NAME: lat, lon, alt, heading (deg, m, deg from north); CMAC as in ArduPilot's locations.txt,
+# HORTEN the origin of the built-in scenarios (Oslofjord, off Horten)
+NAMED_HOMES = {"CMAC": "-35.363261,149.165230,584,353", "HORTEN": "59.4370,10.4790,0,90"}
 
 
 @dataclass(frozen=True)
@@ -85,13 +88,14 @@ class Home:
 
     @classmethod
     def parse(cls, text: str) -> Home:
-        """``lat,lon[,alt,heading]`` in degrees, metres, degrees from north."""
+        """``lat,lon[,alt,heading]`` in degrees, metres, degrees from north, or a NAMED_HOMES name."""
         try:
-            parts = [float(p) for p in text.split(",")]
+            parts = [float(p) for p in NAMED_HOMES.get(text.upper(), text).split(",")]
         except ValueError:
             parts = []
         if len(parts) not in (2, 3, 4) or not all(math.isfinite(p) for p in parts):
-            raise UserMistake(f"-L/--home wants lat,lon[,alt,heading] in degrees, not {text!r}")
+            raise UserMistake(f"-L/--home wants lat,lon[,alt,heading] in degrees or one of "
+                              f"{', '.join(NAMED_HOMES)}, not {text!r}")
         if not (-89.0 <= parts[0] <= 89.0 and -180.0 <= parts[1] <= 180.0):
             raise UserMistake(f"-L/--home: latitude within +-89 and longitude within +-180, not {text!r}")
         return cls(*parts[:3], heading_deg=parts[3] if len(parts) == 4 else None)

@@ -60,7 +60,12 @@ def test_home_heading_turns_the_scene_rigidly(tmp_path):
         assert math.isclose(math.remainder(f1.initial.psi_rad - f0.initial.psi_rad - turn, 2 * math.pi), 0.0, abs_tol=1e-9)
 
 
-@pytest.mark.parametrize("text", ["59.4", "1,2,3,4,5", "91,0", "a,b", "nan,0"])
+def test_named_homes():
+    assert Home.parse("cmac") == Home(-35.363261, 149.165230, 584.0, 353.0)
+    assert Home.parse("HORTEN").heading_deg == 90.0
+
+
+@pytest.mark.parametrize("text", ["59.4", "1,2,3,4,5", "91,0", "a,b", "nan,0", "NOWHERE"])
 def test_bad_home_is_a_mistake(text):
     with pytest.raises(UserMistake):
         Home.parse(text)
