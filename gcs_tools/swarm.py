@@ -3,7 +3,7 @@
     usv-swarm [--scenario paper-line|paper-circle|FILE] [-n/--count N] [-I N] [--lockstep]
               [--speedup X] [--duration S] [--log-dir DIR] [--out udp:HOST:PORT ...]
               [-L lat,lon[,alt,heading]] [-w/--wipe] [--state-dir DIR]
-              [--gcs-port 14550] [--zenoh-port 7447] [--peer-base-port 15600]
+              [--gcs-port 14550] [--zenoh-port 7447] [--peer-base-port 15600] [--leader-link SPEC]
 
 Starts, each with its own config file and log in the run's log directory:
   the plant (usv-plant, scenario written to DIR/scenario.toml with N followers),
@@ -43,6 +43,7 @@ import numpy as np
 
 from autopilot.console_script import add_version_flag, run
 from gcs_tools.swarm_instance import Home, InstancePorts, extra_outputs, parameter_dir
+from gcs_tools.swarm_onboard import controller_params, leader_link_params, proxy_argv, proxy_port
 
 BIN = Path(sys.executable).parent
 
@@ -149,7 +150,11 @@ def tail(path: Path, n: int = 15) -> str:
 def summary_table(log_dir: Path, scenario: str) -> tuple[str, dict, bool]:
     from gcs_tools.logs import metrics_from_logs
 
+    from sitl_plant.scenario import resolve
+    from sitl_plant.verdict import steadiness
+
     m, _, _ = metrics_from_logs(log_dir, scenario)
+    bounds = resolve(log_dir / "scenario.toml").verdict
     (log_dir / "metrics.json").write_text(json.dumps(m, indent=2) + "\n")
     rows = ["sysid  final |l-l_d| m  final |phi-phi_d| rad  RMS dist m  RMS angle rad  peak u m/s  settle s  overruns  lateness p99 ms  converged"]
     ok_all = True
@@ -163,7 +168,8 @@ def summary_table(log_dir: Path, scenario: str) -> tuple[str, dict, bool]:
         fd = abs(lg.dist_m[ok][-1] - g.dist_m)
         fa = abs(math.remainder(lg.angle_rad[ok][-1] - g.angle_rad, 2 * math.pi))
         loop = m["loop"][vid]
-        conv = v["settle_distance_s"] is not None and v["rms_distance_m"] is not None and v["rms_distance_m"] < 0.5
+        st = steadiness(lg.t_s[ok], lg.dist_m[ok] - g.dist_m, bounds)  # the scenario's [verdict] rule
+        conv = st["steady"] and lg.t_s[ok][-1] - lg.t_s[ok][0] >= bounds.window_s
         ok_all &= conv
         rows.append(f"{vid:>5}  {fd:15.3f}  {fa:19.4f}  {v['rms_distance_m']:10.3f}  {v['rms_angle_rad']:13.4f}  "
                     f"{v['peak_u']:10.2f}  {v['settle_distance_s'] if v['settle_distance_s'] is not None else float('nan'):8.1f}  "
@@ -187,6 +193,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("-w", "--wipe", action="store_true", help="reset the saved parameters of this instance")
     ap.add_argument("--state-dir", default=None, help="where parameters persist (default: instance-<I>/ beside the run)")
     ap.add_argument("--lockstep", action="store_true", help="deterministic, faster than real time")
+    ap.add_argument("--leader-link", default=None, metavar="SPEC",
+                    help="real time: impair the leader's MAVLink link to each follower, e.g. "
+                         "loss=0.1,latency_ms=100,rate_hz=5[,burst=2][,seed=12]")
     ap.add_argument("--speedup", type=float, default=1.0, help="real time: sim seconds per wall second")
     ap.add_argument("--duration", type=float, default=None, help="sim seconds (default: until Ctrl-C)")
     ap.add_argument("--log-dir", default=None, help="default logs/<timestamp>/")
@@ -214,14 +223,17 @@ def write_configs(a, log_dir: Path, scn, pacing: str, ports: InstancePorts, para
     origin = (scn.plant["origin_lat_deg"], scn.plant["origin_lon_deg"])
     ids = [f.vessel_id for f in scn.followers]
     gcs = [f"udpout:127.0.0.1:{ports.gcs_port}"] + extra_outputs(a.out)
+    link = a.leader_link_cfg
+    to_peer = [proxy_port(ports.peer_port(v)) if link else ports.peer_port(v) for v in ids]
     (log_dir / f"vessel-{scn.leader_id}.toml").write_text(vessel_toml(
-        scn.leader_id, "virtual-leader", gcs + [f"udpout:127.0.0.1:{ports.peer_port(v)}" for v in ids],
+        scn.leader_id, "virtual-leader", gcs + [f"udpout:127.0.0.1:{p}" for p in to_peer],
         ports.zenoh_port, pacing, log_dir, origin, {}, scale, param_dir))
+    onboard = {**controller_params(scn), **(leader_link_params(link) if link else {})}
     for f in scn.followers:
         (log_dir / f"vessel-{f.vessel_id}.toml").write_text(vessel_toml(
             f.vessel_id, "follower", gcs + [f"udpin:127.0.0.1:{ports.peer_port(f.vessel_id)}"], ports.zenoh_port,
             pacing, log_dir, origin, {"FOLL_SYSID": scn.leader_id, "FORM_DIST_M": f.geometry.dist_m,
-                                      "FORM_ANG_DEG": math.degrees(f.geometry.angle_rad)}, scale, param_dir))
+                                      "FORM_ANG_DEG": math.degrees(f.geometry.angle_rad), **onboard}, scale, param_dir))
     return ids
 
 
@@ -235,6 +247,11 @@ def run_swarm(a, sw: Swarm, log_dir: Path, scn, ids: list[int], pacing: str, sto
         plant_argv += ["--duration", str(a.duration)]
     try:
         plant = sw.start("plant", plant_argv, log_dir / "plant.log")
+        for i, vid in enumerate(ids if a.leader_link else []):  # the impaired leader link, one proxy each
+            name = f"link proxy {vid}"
+            p = sw.start(name, proxy_argv(a.leader_link_cfg, a.speedup, ports.peer_port(vid), scn.leader_id, i),
+                         log_dir / f"link-proxy-{vid}.log")
+            sw.wait_ready(name, p, log_dir / f"link-proxy-{vid}.log")
         for vid in [scn.leader_id] + ids:
             name = f"autopilot {vid}"
             p = sw.start(name, [_cmd("usv-autopilot"), "--config", str(log_dir / f"vessel-{vid}.toml")],
@@ -268,6 +285,13 @@ def prepare(a, log_dir: Path):
     vessel files: (scenario, follower ids, ports). Raises UserMistake, ScenarioError, ValueError."""
     from sitl_plant.scenario import build, dump_toml
 
+    a.leader_link_cfg = None
+    if a.leader_link:
+        from sitl_plant.process.link_proxy import parse_link_spec
+
+        if a.lockstep:
+            raise ValueError("--leader-link impairs the link in real time; it cannot be used with --lockstep")
+        a.leader_link_cfg = parse_link_spec(a.leader_link)
     doc = formation_doc(a.scenario, a.followers)
     if a.home is not None:
         a.home.apply(doc)

@@ -233,3 +233,26 @@ def test_two_instances_at_once_never_cross(tmp_path):
         counters = {k: int(v) for k, v in meta["counters"].items()}
         assert not {k: v for k, v in counters.items() if k.startswith("rejected") and v}, counters
         assert counters.get("lockstep_timeouts", 0) == 0, counters
+
+
+def test_swarm_leader_link_impaired_on_the_wire(tmp_path):
+    """--leader-link puts a proxy on each follower's MAVLink link from the leader: the followers
+    still hold their slots, and each proxy decimated, lost and passed about what was asked."""
+    spec = "loss=0.2,latency_ms=100,rate_hz=5,burst=2"
+    bad, _ = _swarm(tmp_path, "--lockstep", "--leader-link", spec, timeout=60)
+    assert bad.returncode == 2 and "--leader-link" in bad.stderr and "lockstep" in bad.stderr
+    p, log = _swarm(tmp_path, "--speedup", "2", "--duration", "40", "--leader-link", spec, timeout=240)
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-3000:]
+    lines = [l for l in p.stdout.splitlines() if l.strip() and l.split()[0].isdigit()]
+    assert len(lines) == 2 and all(l.rstrip().endswith("yes") for l in lines), p.stdout
+    import ast
+
+    for vid in (2, 3):
+        text = (log / f"link-proxy-{vid}.log").read_text()
+        counts = ast.literal_eval(text.split("usv-link-proxy: ")[-1].strip())
+        kept = counts["sent"] + counts["lost"]
+        assert kept == pytest.approx(5 * 40, rel=0.1), counts  # 5 Hz of sim time (10 Hz wall at --speedup 2)
+        assert 0.05 < counts["lost"] / kept < 0.4, counts
+        assert counts["decimated"] > kept / 2, counts  # the relay sends 10 Hz
+        cfg = (log / f"vessel-{vid}.toml").read_text()
+        assert "LEAD_LATENCY_S = 0.1" in cfg and "LEAD_EXTRAP_S = 1.2" in cfg
