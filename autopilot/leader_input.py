@@ -10,8 +10,14 @@ leader's watermark has reached the previous tick, then feeds exactly the message
 before t, in arrival order. Which messages a tick uses is then independent of thread timing,
 and a lockstep run is deterministic.
 
-An invalid message is counted in the vehicle's ``rejected_input``. FOLL_SYSID changes start a
-new tracker (the old vessel's fixes are forgotten); FS_LEAD_TMO_S changes the tracker's timeout.
+Trust: every fix passes the plausibility gate (leader_gate.py, bounds FOLL_JUMP_M,
+FOLL_SPD_MAX_MS, FOLL_ACC_MAX_MSS; disagreement over FS_LEAD_TMO_S). A rejected message is
+counted in the vehicle's ``rejected_input`` and by reason (``leader_fields``, ``leader_speed``,
+``leader_jump``, ``leader_accel``); the first rejection of a run of rejections and the start of a
+disagreement are announced once each (``take_notices()``: the role sends them as STATUSTEXT).
+FOLL_SYSID changes start a new tracker (the old vessel's fixes are forgotten; setting it again to
+the same vessel is the operator's way to accept a leader that reappeared far away);
+FS_LEAD_TMO_S changes the tracker's timeout.
 """
 
 from __future__ import annotations
@@ -24,12 +30,14 @@ from typing import Callable
 
 from autopilot.control import VesselState
 from autopilot.geodesy import GeoOrigin
+from autopilot.leader_gate import GateLimits, LeaderGate
 from autopilot.leader_tracker import LeaderTracker
 from autopilot.param_store import ParamStore
 
 log = logging.getLogger("usv-autopilot")
 LEADER_MESSAGES = ("GLOBAL_POSITION_INT", "ATTITUDE", "SYSTEM_TIME")  # SYSTEM_TIME: the lockstep watermark
 LOCKSTEP_WAIT_S = 2.0  # wall: longest wait for the leader's watermark of the previous tick
+GATE_PARAMS = ("FOLL_JUMP_M", "FOLL_SPD_MAX_MS", "FOLL_ACC_MAX_MSS", "FS_LEAD_TMO_S")
 
 
 class LeaderInput:
@@ -47,10 +55,16 @@ class LeaderInput:
         self._watermark_ns = -1  # lockstep: the leader's latest stamp seen
         self._keeping_pace = True  # lockstep: wait for the watermark (False after a timeout, until it catches up)
         self._prev_ns: int | None = None
+        self._notices: list[str] = []  # announcements not yet sent (take_notices)
+        self._announced_rejection = False  # the current run of rejections was announced
+        self._announced_disagreement = False
 
     def _new_tracker(self) -> LeaderTracker:
         return LeaderTracker(self._origin, timeout_s=self._store.get("FS_LEAD_TMO_S"),
-                             max_extrapolation_s=self._store.get("LEAD_EXTRAP_S"))
+                             max_extrapolation_s=self._store.get("LEAD_EXTRAP_S"), gate=LeaderGate(self._gate_limits()))
+
+    def _gate_limits(self) -> GateLimits:
+        return GateLimits(*(self._store.get(n) for n in GATE_PARAMS))
 
     def accepts(self, msg) -> bool:
         """Is this a leader message (from FOLL_SYSID, of a kind the tracker reads)?"""
@@ -72,7 +86,14 @@ class LeaderInput:
         else:
             ok = self.tracker.on_attitude(rx_s, msg.yawspeed)
         if not ok:
+            why = self.tracker.last_rejection
             self._counters["rejected_input"] += 1
+            self._counters[f"leader_{why.reason}"] += 1
+            if why.reason != "fields" and not self._announced_rejection:
+                self._announced_rejection = True
+                self._notices.append(f"leader fix rejected: {why.detail}")
+                log.warning("leader %d: fix rejected (%s); rejections go on being counted, not logged",
+                            self._store.get("FOLL_SYSID"), why.detail)
 
     def advance_to(self, now_ns: int, stop: threading.Event) -> None:
         """Lockstep, at the start of the tick at sim time now_ns: wait for the leader's watermark
@@ -98,9 +119,28 @@ class LeaderInput:
                     self._feed(m, m.time_boot_ms * 1e-3)
 
     def snapshot(self, now_s: float) -> tuple[VesselState | None, float]:
-        """(leader estimate at now_s or None when stale, age of the last fix in s)."""
+        """(leader estimate at now_s or None when stale or disputed, age of the last fix in s)."""
         with self.lock:
+            gate = self.tracker.gate
+            if not gate.in_episode(now_s):
+                self._announced_rejection = self._announced_disagreement = False
+            elif gate.disagreeing(now_s) and not self._announced_disagreement:
+                self._announced_disagreement = True
+                self._notices.append("leader fixes disagree: leader lost")
+                log.warning("leader %d: fixes rejected for over FS_LEAD_TMO_S: treated as lost",
+                            self._store.get("FOLL_SYSID"))
             return self.tracker.estimate(now_s), self.tracker.age_s(now_s)
+
+    def last_motion(self, now_s: float) -> VesselState | None:
+        """The last accepted fix extrapolated without bound (the "continue" failsafe), or None."""
+        with self.lock:
+            return self.tracker.last_motion(now_s)
+
+    def take_notices(self) -> list[str]:
+        """Announcements for the operator since the last call (STATUSTEXT WARNING)."""
+        with self.lock:
+            out, self._notices = self._notices, []
+            return out
 
     def on_param_change(self, name: str) -> None:
         with self.lock:
@@ -108,6 +148,8 @@ class LeaderInput:
                 self.tracker.timeout_s = self._store.get("FS_LEAD_TMO_S")
             elif name == "LEAD_EXTRAP_S":
                 self.tracker.max_extrapolation_s = self._store.get("LEAD_EXTRAP_S")
-            elif name == "FOLL_SYSID":  # a different vessel: forget the old one's fixes
+            if name in GATE_PARAMS:
+                self.tracker.gate.limits = self._gate_limits()
+            if name == "FOLL_SYSID":  # a different vessel: forget the old one's fixes
                 self.tracker = self._new_tracker()
                 self._pending, self._watermark_ns, self._keeping_pace = [], -1, True

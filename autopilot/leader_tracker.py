@@ -14,6 +14,9 @@ Smoothing: a new fix within ``smooth_window_m`` of the arc predicted from the pr
 moves the estimate by ``smooth_gain`` of the difference (an alpha filter), so the 1e-7 deg
 (~1 cm) quantisation of lat/lon does not reach the controller as a step every message; a larger
 jump (a real manoeuvre, a reset) is taken as is.
+Plausibility: with a ``gate`` (leader_gate.py) a fix implying an impossible speed, jump or
+acceleration is rejected before it touches the estimate (``last_rejection`` says why), and while
+the gate sees a sustained disagreement the estimate is None (the leader is lost).
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from dataclasses import dataclass
 
 from autopilot.control.geometry import VesselState, wrap_pi
 from autopilot.geodesy import GeoOrigin
+from autopilot.leader_gate import LeaderGate, Rejection
 
 HDG_UNKNOWN = 65535
 MIN_SPEED_FOR_COURSE_MS = 0.2  # below this the course from (vx, vy) is noise
@@ -41,7 +45,9 @@ class LeaderFix:
 class LeaderTracker:
     def __init__(self, origin: GeoOrigin, timeout_s: float = 1.0, max_extrapolation_s: float = 0.5,
                  attitude_timeout_s: float = 0.5, r_filter_tau_s: float = 0.5, smooth_window_m: float = 0.1,
-                 smooth_gain: float = 0.05) -> None:
+                 smooth_gain: float = 0.05, gate: LeaderGate | None = None) -> None:
+        self.gate = gate
+        self.last_rejection: Rejection | None = None  # why the last rejected fix was rejected
         self.smooth_window_m = smooth_window_m
         self.smooth_gain = smooth_gain
         self.origin = origin
@@ -55,11 +61,11 @@ class LeaderTracker:
         self.rejected = 0
 
     def on_global_position_int(self, rx_time_s: float, lat: int, lon: int, vx: int, vy: int, hdg: int) -> bool:
-        """Feed one message; returns False (and counts it) when its fields are invalid."""
+        """Feed one message; returns False (and counts it, ``last_rejection`` says why) when its
+        fields are invalid or the gate finds it implausible."""
         lat_deg, lon_deg = lat * 1e-7, lon * 1e-7
         if not (-90.0 <= lat_deg <= 90.0 and -180.0 <= lon_deg <= 180.0) or not (0 <= hdg <= 35999 or hdg == HDG_UNKNOWN):
-            self.rejected += 1
-            return False
+            return self._reject(Rejection("fields", "lat/lon/hdg out of range"))
         vn, ve = vx * 0.01, vy * 0.01
         if hdg != HDG_UNKNOWN:
             psi = wrap_pi(math.radians(hdg * 0.01))
@@ -71,9 +77,13 @@ class LeaderTracker:
             psi = 0.0
         x, y = self.origin.to_local(lat_deg, lon_deg)
         prev = self.fix
+        if self.gate is not None:
+            rejection = self.gate.check(rx_time_s, prev, x, y, vn, ve)
+            if rejection is not None:
+                return self._reject(rejection)
         if prev is not None and 0.0 < rx_time_s - prev.rx_time_s <= self.max_extrapolation_s:
-            pred = self.estimate(rx_time_s)
-            if pred is not None and math.hypot(x - pred.x_m, y - pred.y_m) < self.smooth_window_m:
+            pred = self._extrapolate(prev, rx_time_s, self.max_extrapolation_s, self.yaw_rate(rx_time_s))
+            if math.hypot(x - pred.x_m, y - pred.y_m) < self.smooth_window_m:
                 x = pred.x_m + self.smooth_gain * (x - pred.x_m)
                 y = pred.y_m + self.smooth_gain * (y - pred.y_m)
         c, s = math.cos(psi), math.sin(psi)
@@ -86,10 +96,14 @@ class LeaderTracker:
         self.fix = fix
         return True
 
+    def _reject(self, why: Rejection) -> bool:
+        self.rejected += 1
+        self.last_rejection = why
+        return False
+
     def on_attitude(self, rx_time_s: float, yawspeed_rads: float) -> bool:
         if not math.isfinite(yawspeed_rads) or abs(yawspeed_rads) > 10.0:
-            self.rejected += 1
-            return False
+            return self._reject(Rejection("fields", "yawspeed out of range"))
         self._yawspeed = (rx_time_s, yawspeed_rads)
         return True
 
@@ -101,18 +115,26 @@ class LeaderTracker:
     def age_s(self, now_s: float) -> float:
         return math.inf if self.fix is None else now_s - self.fix.rx_time_s
 
-    def estimate(self, now_s: float, timeout_s: float | None = None, max_extrapolation_s: float | None = None,
-                 r_rads: float | None = None) -> VesselState | None:
-        """Leader state at now_s, or None when the last message is older than timeout_s.
-
-        The overrides serve the failsafe "continue on last leader motion": an unbounded
-        extrapolation of the last fix with the turn rate it had then."""
+    def estimate(self, now_s: float) -> VesselState | None:
+        """Leader state at now_s, or None when the last fix is older than timeout_s or the gate
+        sees a sustained disagreement."""
         f = self.fix
-        if f is None or now_s - f.rx_time_s > (self.timeout_s if timeout_s is None else timeout_s):
+        if f is None or now_s - f.rx_time_s > self.timeout_s:
             return None
-        r = self.yaw_rate(now_s) if r_rads is None else r_rads
-        horizon = self.max_extrapolation_s if max_extrapolation_s is None else max_extrapolation_s
-        dt = min(max(now_s - f.rx_time_s, 0.0), horizon)
+        if self.gate is not None and self.gate.disagreeing(now_s):
+            return None
+        return self._extrapolate(f, now_s, self.max_extrapolation_s, self.yaw_rate(now_s))
+
+    def last_motion(self, now_s: float) -> VesselState | None:
+        """The failsafe "continue on last leader motion": the last accepted fix extrapolated
+        without bound, with the turn rate it had then; None when there is no fix (never heard,
+        or a new FOLL_SYSID)."""
+        f = self.fix
+        return None if f is None else self._extrapolate(f, now_s, math.inf, self.yaw_rate(f.rx_time_s))
+
+    @staticmethod
+    def _extrapolate(f: LeaderFix, now_s: float, horizon_s: float, r: float) -> VesselState:
+        dt = min(max(now_s - f.rx_time_s, 0.0), horizon_s)
         # exact integration of constant body velocity (u, v) and turn rate r over dt
         dpsi = r * dt
         if abs(dpsi) < 1e-9:

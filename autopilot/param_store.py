@@ -99,6 +99,11 @@ VEHICLE_PARAM_TABLE: tuple[ParamSpec, ...] = (
     _f("BATT_HOTEL_KW", 5.0, "kW", 0.0, 1000.0, "SITL battery: constant load of the electronics and pumps"),
     _f("BATT_PROP_EFF", 0.6, "", 0.05, 1.0, "SITL battery: propulsion efficiency, shaft power / electrical power"),
     _f("BATT_LOW_PCT", 20.0, "%", 0.0, 100.0, "battery below this: low (warning, arming refused)"),
+    # the plausibility gate on leader fixes (leader_gate.py); appended, so no index moves
+    _f("FOLL_JUMP_M", 20.0, "m", 0.5, 1e5,
+       "leader fix farther than this (+ FOLL_ACC_MAX_MSS dt^2/2) from its prediction: rejected"),
+    _f("FOLL_SPD_MAX_MS", 15.0, "m/s", 0.5, 100.0, "leader fix reporting a ground speed above this: rejected"),
+    _f("FOLL_ACC_MAX_MSS", 5.0, "m/s/s", 0.1, 100.0, "leader fix implying a larger acceleration: rejected"),
 )
 
 ALL_PARAMS: tuple[ParamSpec, ...] = PARAM_TABLE + VEHICLE_PARAM_TABLE

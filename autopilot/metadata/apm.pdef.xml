@@ -91,6 +91,18 @@
         <field name="Range">0 100</field>
         <field name="Units">%</field>
       </param>
+      <param humanName="leader fix farther than this (+ FOLL_ACC_MAX_MSS dt^2/2) from its prediction" name="Rover:FOLL_JUMP_M" documentation="leader fix farther than this (+ FOLL_ACC_MAX_MSS dt^2/2) from its prediction: rejected. Default 20" user="Standard">
+        <field name="Range">0.5 100000</field>
+        <field name="Units">m</field>
+      </param>
+      <param humanName="leader fix reporting a ground speed above this" name="Rover:FOLL_SPD_MAX_MS" documentation="leader fix reporting a ground speed above this: rejected. Default 15" user="Standard">
+        <field name="Range">0.5 100</field>
+        <field name="Units">m/s</field>
+      </param>
+      <param humanName="leader fix implying a larger acceleration" name="Rover:FOLL_ACC_MAX_MSS" documentation="leader fix implying a larger acceleration: rejected. Default 5" user="Standard">
+        <field name="Range">0.1 100</field>
+        <field name="Units">m/s/s</field>
+      </param>
     </parameters>
   </vehicles>
   <libraries>

@@ -15,6 +15,8 @@ from __future__ import annotations
 import logging
 import math
 
+from pymavlink.dialects.v20 import common as mav
+
 from autopilot.control import Geometry, VesselState
 from autopilot.leader_input import LeaderInput
 from autopilot.mavlink_vehicle import MavlinkVehicle
@@ -42,7 +44,6 @@ class FollowerRole:
         self.hold = HoldPoint()
         self.failsafe = False
         self._failsafe_since_s: float | None = None
-        self._last_leader: VesselState | None = None
         self._waiting = True  # no leader estimate yet since start
         self._announced_waiting = False
 
@@ -50,6 +51,8 @@ class FollowerRole:
         self.hold.start_tick()
         geom = Geometry(self._store.get("FORM_DIST_M"), math.radians(self._store.get("FORM_ANG_DEG")))
         mode = self._vehicle.mode
+        for text in self._leader.take_notices():
+            self._vehicle.statustext(text, mav.MAV_SEVERITY_WARNING)
         if leader is not None:
             self._leader_heard(leader)
         elif self._waiting and not self._announced_waiting:
@@ -74,7 +77,6 @@ class FollowerRole:
             self._vehicle.statustext("leader heard: formation can start")
             log.info("leader heard")
         self._end_failsafe("leader back: formation resumed")
-        self._last_leader = leader
 
     def _end_failsafe(self, text: str) -> None:
         if self.failsafe:
@@ -84,19 +86,17 @@ class FollowerRole:
 
     def _leader_lost(self, now_s: float, own: VesselState, geom: Geometry) -> Plan:
         act = LeaderLostAction(self._store.get("FS_LEAD_ACT"))
-        tracker = self._leader.tracker
         if not self.failsafe:
             self.failsafe = True
             self._failsafe_since_s = now_s
-            self._vehicle.statustext(f"FAILSAFE leader lost: {act.name}", 2)
-            log.warning("leader lost (age %.2f s): %s", tracker.age_s(now_s), act.name)
+            self._vehicle.statustext(f"FAILSAFE leader lost: {act.name}", mav.MAV_SEVERITY_CRITICAL)
+            log.warning("leader lost: %s", act.name)
         if act is LeaderLostAction.STOP:
             return Plan(None, geom, CommandMode.COMMAND_MODE_STOP)
-        if act is LeaderLostAction.CONTINUE and self._last_leader is not None \
-                and now_s - self._failsafe_since_s <= self._store.get("FS_GRACE_S"):
-            r_then = tracker.yaw_rate(tracker.fix.rx_time_s)
-            target = tracker.estimate(now_s, timeout_s=math.inf, max_extrapolation_s=math.inf, r_rads=r_then)
-            return Plan(target, geom, CommandMode.COMMAND_MODE_FORMATION)
+        if act is LeaderLostAction.CONTINUE and now_s - self._failsafe_since_s <= self._store.get("FS_GRACE_S"):
+            target = self._leader.last_motion(now_s)  # None after a FOLL_SYSID change: nothing to continue on
+            if target is not None:
+                return Plan(target, geom, CommandMode.COMMAND_MODE_FORMATION)
         return self._hold(own)
 
     def _hold(self, own: VesselState | None) -> Plan:

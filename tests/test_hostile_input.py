@@ -1,0 +1,147 @@
+"""Issue 13, in pieces: spoofed leader fixes, the failsafe after a FOLL_SYSID change, storage faults.
+The real-process versions are in test_hostile_processes.py."""
+
+import math
+from collections import Counter
+
+import pytest
+from pymavlink.dialects.v20 import common as mav
+
+from autopilot.control import VesselState
+from autopilot.geodesy import GeoOrigin
+from autopilot.leader_gate import GateLimits, LeaderGate
+from autopilot.leader_input import LeaderInput
+from autopilot.leader_tracker import LeaderTracker
+from autopilot.mavlink_vehicle import MavlinkVehicle
+from autopilot.msgs import CommandMode
+from autopilot.param_store import ParamStore
+from autopilot.roles import make_role
+from autopilot.config import Role as RoleName
+
+ORIGIN = GeoOrigin(59.437, 10.479)
+LIMITS = GateLimits(jump_m=20.0, speed_ms=15.0, accel_mss=5.0, disagree_s=1.0)
+ENC = mav.MAVLink(None, srcSystem=1, srcComponent=1)
+
+
+def _gpi_fields(x, y, psi, speed):
+    lat, lon = ORIGIN.to_geodetic(x, y)
+    vn, ve = speed * math.cos(psi), speed * math.sin(psi)
+    return round(lat * 1e7), round(lon * 1e7), round(vn * 100), round(ve * 100), round(math.degrees(psi) % 360 * 100) % 36000
+
+
+def _gpi_msg(x, y, psi, speed):
+    lat, lon, vx, vy, hdg = _gpi_fields(x, y, psi, speed)
+    return ENC.global_position_int_encode(0, lat, lon, 0, 0, vx, vy, 0, hdg)
+
+
+def _line(t):  # the true leader: east at 2 m/s
+    return 0.0, 2.0 * t, math.pi / 2, 2.0
+
+
+def _gated_tracker():
+    return LeaderTracker(ORIGIN, timeout_s=1.0, gate=LeaderGate(LIMITS))
+
+
+def test_spoofed_jumps_far_positions_speeds_and_accelerations_are_rejected_by_reason():
+    tr = _gated_tracker()
+    far_lat, far_lon = -40.0, 150.0  # ~15 000 km from the origin
+    spoofs = {
+        "jump": lambda t: _gpi_fields(10_000.0, 2.0 * t, math.pi / 2, 2.0),  # 10 km north of the leader
+        "far": lambda t: (int(far_lat * 1e7), int(far_lon * 1e7), 0, 200, 9000),
+        "speed": lambda t: _gpi_fields(0.0, 2.0 * t, math.pi / 2, 40.0),
+        "accel": lambda t: _gpi_fields(0.0, 2.0 * t, math.pi / 2, 4.0),  # +2 m/s in 0.1 s: 20 m/s2
+    }
+    worst = 0.0
+    reasons = Counter()
+    for k in range(100):  # 10 Hz for 10 s, a spoof after every true fix
+        t = 0.1 * k
+        assert tr.on_global_position_int(t, *_gpi_fields(*_line(t)))
+        kind = list(spoofs)[k % 4]
+        assert not tr.on_global_position_int(t + 0.01, *spoofs[kind](t + 0.01)), (kind, t)
+        reasons[tr.last_rejection.reason] += 1
+        est = tr.estimate(t + 0.05)
+        if k < 10:  # within FS_LEAD_TMO_S of the first spoof: still flying on the true leader
+            assert est is not None
+            worst = max(worst, math.hypot(est.x_m - 0.0, est.y_m - 2.0 * (t + 0.05)))
+        elif k > 10:  # rejections for longer than FS_LEAD_TMO_S: a disagreement, the leader is lost
+            assert est is None, t
+    assert worst < 0.05, worst
+    assert reasons == {"jump": 50, "speed": 25, "accel": 25}, reasons  # "far" is a (huge) jump
+    assert tr.rejected == 100
+
+
+def test_disagreement_ends_one_timeout_after_the_last_rejection():
+    tr = _gated_tracker()
+    for k in range(41):  # 4 s of true fixes; spoofs from 1 s to 3 s
+        t = 0.1 * k
+        tr.on_global_position_int(t, *_gpi_fields(*_line(t)))
+        if 10 <= k <= 30:
+            tr.on_global_position_int(t + 0.01, *_gpi_fields(5000.0, 0.0, 0.0, 0.0))
+        if k == 30:
+            assert tr.estimate(t + 0.02) is None
+    assert tr.gate.disagreeing(3.5) and not tr.gate.disagreeing(3.01 + 1.0 + 1e-6)
+    est = tr.estimate(4.05)
+    assert est is not None and est.y_m == pytest.approx(8.1, abs=0.05)
+
+
+def test_a_short_burst_is_no_disagreement_and_a_quiet_leader_is_reacquired_where_it_went():
+    tr = _gated_tracker()
+    for k in range(10):
+        tr.on_global_position_int(0.1 * k, *_gpi_fields(*_line(0.1 * k)))
+    for j in range(5):  # 0.5 s of spoofs: rejected, but shorter than FS_LEAD_TMO_S
+        assert not tr.on_global_position_int(0.9 + 0.1 * j, *_gpi_fields(-3000.0, 0.0, 0.0, 0.0))
+    assert tr.estimate(1.35) is not None
+    # the leader goes quiet for 20 s and comes back where a 2 m/s hull would be: taken
+    assert tr.on_global_position_int(21.0, *_gpi_fields(*_line(21.0)))
+    # one that comes back 5 km away after 1 s is not (FOLL_JUMP_M + a dt^2 / 2 = 22.5 m)
+    assert not tr.on_global_position_int(22.0, *_gpi_fields(5000.0, 44.0, math.pi / 2, 2.0))
+
+
+def _follower(tmp_path, **params):
+    store = ParamStore(tmp_path / "p.json", params)
+    sent = []
+    vehicle = MavlinkVehicle(7, store, sent.append, armed=True)
+    leader = LeaderInput(store, ORIGIN, False, lambda: 0.0, Counter())
+    vehicle_change = leader.on_param_change
+    role = make_role(RoleName.FOLLOWER, store, vehicle, leader)
+    vehicle.modes = role.modes
+    return store, vehicle, leader, role, sent, vehicle_change
+
+
+def _texts(sent):
+    return [(m.severity, m.text) for m in sent if m.get_type() == "STATUSTEXT"]
+
+
+def test_leader_input_counts_by_reason_and_announces_once(tmp_path):
+    store, vehicle, leader, role, sent, _ = _follower(tmp_path)
+    counters = leader._counters
+    own = VesselState(-5.0, 0.0, math.pi / 2, 2.0, 0.0, 0.0)
+    for k in range(30):
+        t = 0.1 * k
+        leader._feed(_gpi_msg(*_line(t)), t)
+        if k >= 5:
+            leader._feed(_gpi_msg(10_000.0, 0.0, 0.0, 0.0), t + 0.01)
+        est, _ = leader.snapshot(t + 0.02)
+        role.plan(t + 0.02, own, est)
+    texts = _texts(sent)
+    assert counters["leader_jump"] == 25 and counters["rejected_input"] == 25
+    rejected = [tx for sev, tx in texts if tx.startswith("leader fix rejected")]
+    assert rejected == ["leader fix rejected: jump 10000 m"], texts
+    assert sum(tx == "leader fixes disagree: leader lost" for _, tx in texts) == 1, texts
+    assert any(tx.startswith("FAILSAFE leader lost") for _, tx in texts) and role.failsafe
+
+
+def test_continue_failsafe_after_a_new_foll_sysid_holds_instead_of_raising(tmp_path):
+    store, vehicle, leader, role, sent, on_change = _follower(tmp_path, FS_LEAD_ACT=2)
+    own = VesselState(-5.0, 0.0, math.pi / 2, 2.0, 0.0, 0.0)
+    for k in range(10):
+        t = 0.1 * k
+        leader._feed(_gpi_msg(*_line(t)), t)
+        role.plan(t, own, leader.snapshot(t)[0])
+    plan = role.plan(2.0, own, leader.snapshot(2.0)[0])  # lost: continue on the last leader motion
+    assert plan.mode is CommandMode.COMMAND_MODE_FORMATION and plan.target.y_m == pytest.approx(4.0, abs=0.05)
+    store.set("FOLL_SYSID", 3)
+    on_change("FOLL_SYSID")  # a new tracker without a fix: nothing to continue on
+    for t in (2.02, 2.04, 2.06):
+        plan = role.plan(t, own, leader.snapshot(t)[0])
+        assert plan.mode is CommandMode.COMMAND_MODE_HOLD and plan.target is not None
