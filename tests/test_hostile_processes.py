@@ -1,0 +1,113 @@
+"""Issue 13 against real processes (plant, virtual leader, follower in lockstep; real zenoh on
+loopback, real MAVLink UDP): spoofed leader fixes, killed and restarted autopilots."""
+
+import math
+import signal
+import threading
+
+import numpy as np
+from pymavlink import mavutil
+
+from autopilot.msgs import CommandMode
+from plantproc import free_port, start_plant, stop
+from swarmproc import follower_log_metrics, start_autopilot, write_vessel_config
+
+FAR_LAT_DEG, FAR_LON_DEG = -60.0, -150.0  # 16 000 km from the origin (59.437 N, 10.479 E) in its tangent plane
+# sim-time windows (s) of the attack: short bursts (< FS_LEAD_TMO_S), then a sustained one
+BURST_JUMP = (30.0, 30.6)  # the leader's position + 10 km north
+BURST_FAR = (40.0, 40.6)  # a position ~15 000 km away
+SUSTAINED = (50.0, 53.0)  # + 10 km north, for 3 s: two "leaders" disagree
+
+
+class Spoofer(threading.Thread):
+    """Reads the virtual leader's GLOBAL_POSITION_INT on the GCS port and, inside the attack
+    windows, sends a forged copy with sysid 1 to the follower's leader port: same stamp (+1 ms),
+    velocity and heading, another position. Collects the follower's STATUSTEXTs."""
+
+    def __init__(self, gcs_port: int, target_port: int, follower: int) -> None:
+        super().__init__(daemon=True)
+        self.gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255, dialect="common")
+        self.out = mavutil.mavlink_connection(f"udpout:127.0.0.1:{target_port}", source_system=1, source_component=1,
+                                              dialect="common")
+        self.follower = follower
+        self.sent = 0
+        self.texts: list[tuple[float, str]] = []  # (leader sim time when seen, text)
+        self.t_s = 0.0
+        self.halt = threading.Event()
+
+    def _forge(self, m) -> None:
+        t = m.time_boot_ms * 1e-3
+        if BURST_FAR[0] <= t < BURST_FAR[1]:
+            lat, lon = int(FAR_LAT_DEG * 1e7), int(FAR_LON_DEG * 1e7)
+        elif BURST_JUMP[0] <= t < BURST_JUMP[1] or SUSTAINED[0] <= t < SUSTAINED[1]:
+            lat, lon = m.lat + int(10_000.0 / 111_300.0 * 1e7), m.lon  # 10 km north
+        else:
+            return
+        self.out.mav.global_position_int_send(m.time_boot_ms + 1, lat, lon, m.alt, m.relative_alt, m.vx, m.vy, m.vz,
+                                              m.hdg)
+        self.sent += 1
+
+    def run(self) -> None:
+        while not self.halt.is_set():
+            m = self.gcs.recv_match(type=["GLOBAL_POSITION_INT", "STATUSTEXT"], blocking=True, timeout=0.2)
+            if m is None:
+                continue
+            if m.get_type() == "STATUSTEXT" and m.get_srcSystem() == self.follower:
+                self.texts.append((self.t_s, m.text))
+            elif m.get_type() == "GLOBAL_POSITION_INT" and m.get_srcSystem() == 1:
+                self.t_s = m.time_boot_ms * 1e-3
+                self._forge(m)
+
+
+def _window(s, lo, hi):
+    return (s["t"] >= lo) & (s["t"] < hi)
+
+
+def test_spoofed_leader_fixes_never_pull_a_follower_off_its_slot(tmp_path):
+    """A 10 km jump and a position 15 000 km away, each for 0.6 s, leave the follower in its
+    slot; 3 s of disagreement is the leader-lost failsafe (HOLD), never a pull, and the formation
+    resumes when it ends. Each run of rejections is announced once, every rejection counted."""
+    zport, gcs_port, peer = free_port(), free_port(), free_port()
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    lead = write_vessel_config(tmp_path / "v1.toml", 1, "virtual-leader",
+                               [f"udpout:127.0.0.1:{gcs_port}", f"udpout:127.0.0.1:{peer}"], zport, "lockstep", logs, {})
+    foll = write_vessel_config(tmp_path / "v2.toml", 2, "follower",
+                               [f"udpout:127.0.0.1:{gcs_port}", f"udpin:127.0.0.1:{peer}"], zport, "lockstep", logs,
+                               {"FORM_DIST_M": 5.0, "FORM_ANG_DEG": 90.0})
+    spoofer = Spoofer(gcs_port, peer, 2)
+    spoofer.start()
+    plant = start_plant(zport, "--scenario", "paper-line", "--pacing", "lockstep", "--duration", "70",
+                        "--wait-autopilots", "1", ready=False)
+    aps = [start_autopilot(lead), start_autopilot(foll)]
+    try:
+        _, err = plant.communicate(timeout=240)
+    finally:
+        rcs = [stop(a, signal.SIGTERM)[0] for a in aps]
+        spoofer.halt.set()
+        spoofer.join(2)
+    assert plant.returncode == 0, err[-2000:]
+    assert rcs == [0, 0]
+    _, s = follower_log_metrics(logs / "autopilot-2.mcap", 2, 5.0, math.pi / 2)
+    err_m = np.abs(s["dist"] - 5.0)
+    formation = s["mode"] == CommandMode.COMMAND_MODE_FORMATION
+    bursts = _window(s, 28.0, SUSTAINED[0])  # settled before the first burst, through both bursts
+    assert formation[bursts].all(), "short bursts: no failsafe"
+    assert np.nanmax(err_m[bursts]) < 0.05, np.nanmax(err_m[bursts])
+    hold = (s["mode"] == CommandMode.COMMAND_MODE_HOLD) & (s["t"] > BURST_FAR[1])
+    t_hold = s["t"][hold]
+    assert len(t_hold) and SUSTAINED[0] + 1.0 - 0.15 <= t_hold[0] <= SUSTAINED[0] + 1.0 + 0.15, t_hold[:1]
+    assert t_hold[-1] <= SUSTAINED[1] + 1.0 + 0.15, "failsafe ends FS_LEAD_TMO_S after the last rejection"
+    attack = _window(s, SUSTAINED[0], SUSTAINED[1] + 1.2)
+    north = s["state"][attack, 0]
+    assert north.max() - s["state"][_window(s, 49.0, SUSTAINED[0]), 0].max() < 0.5, "no pull north, towards the spoof"
+    assert formation[s["t"] > 64.0].all() and np.nanmax(err_m[s["t"] > 64.0]) < 0.1, "back in its slot"
+    texts = [x for _, x in spoofer.texts]
+    assert sum(x.startswith("leader fix rejected") for x in texts) == 3, texts  # one per run of rejections
+    assert texts.count("leader fixes disagree: leader lost") == 1, texts
+    assert sum(x.startswith("FAILSAFE leader lost") for x in texts) == 1, texts
+    from mcap.reader import make_reader
+
+    with open(logs / "autopilot-2.mcap", "rb") as f:
+        counters = {m.name: m.metadata for m in make_reader(f).iter_metadata()}["counters"]
+    assert int(counters["leader_jump"]) == spoofer.sent > 40, (counters, spoofer.sent)
