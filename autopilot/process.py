@@ -10,7 +10,9 @@ Writes:
   zenoh liveliness usv/<sysid>/alive/autopilot (or .../virtual-leader for the relay)
   MAVLink HEARTBEAT, SYS_STATUS, GLOBAL_POSITION_INT, GPS_RAW_INT, ATTITUDE, VFR_HUD, BATTERY_STATUS,
          EXTENDED_SYS_STATE, HOME_POSITION, NAMED_VALUE_FLOAT, MISSION_CURRENT (leader)
-  MCAP   <log_dir>/autopilot-<sysid>.mcap: one message per loop per channel
+  MCAP   <log_dir>/autopilot-<sysid>.mcap: one message per loop per channel (a new file per start:
+         autopilot-<sysid>-r<N>.mcap after a restart, recorder.py); parameters in its metadata at
+         start and, final, with the counters at close
 
 Parts: the role (roles/: what to track, in which mode), the pacer (pacing.py: real time or
 lockstep), the MAVLink link (mavlink_link.py) and the zenoh link (zenoh_link.py), the controller
@@ -58,6 +60,22 @@ from autopilot.zenoh_link import ZenohLink
 log = logging.getLogger("usv-autopilot")
 
 
+def params_metadata(store: ParamStore) -> dict:
+    return {k: (int(v) if isinstance(v, bool) else v) for k, v in store.values.items()}
+
+
+def open_recorder(cfg: AutopilotConfig, store: ParamStore) -> McapRecorder:
+    """A new MCAP for this start (never an old one truncated: recorder.py), with the config and
+    the parameters at start: a killed process's log still says which slot it flew."""
+    cfg.log_dir.mkdir(parents=True, exist_ok=True)
+    rec = McapRecorder(cfg.log_dir / f"autopilot-{cfg.sysid}.mcap")
+    rec.add_metadata("config", {"sysid": cfg.sysid, "role": cfg.role.value, "rate_hz": cfg.rate_hz,
+                                "pacing": cfg.pacing.value, "source": cfg.source})
+    rec.add_metadata("params", params_metadata(store))
+    log.info("recording to %s", rec.path)
+    return rec
+
+
 class AutopilotProcess:
     def __init__(self, cfg: AutopilotConfig) -> None:
         self.cfg = cfg
@@ -80,10 +98,7 @@ class AutopilotProcess:
         self.ready = Readiness(cfg, self.store, self.vehicle, self.role, self.own_input, self.leader_input,
                                self._clock, self._now)
         self.zenoh = ZenohLink(cfg.sysid, cfg.zenoh_endpoint, self.role.liveliness, self.own_input.on_payload)
-        cfg.log_dir.mkdir(parents=True, exist_ok=True)
-        self.rec = McapRecorder(cfg.log_dir / f"autopilot-{cfg.sysid}.mcap")
-        self.rec.add_metadata("config", {"sysid": cfg.sysid, "role": cfg.role.value, "rate_hz": cfg.rate_hz,
-                                         "pacing": cfg.pacing.value, "source": cfg.source})
+        self.rec = open_recorder(cfg, self.store)
         self.seq = 0
         self.t_start = time.monotonic()
         self.pacer = (LockstepPacer(self.own_input, self._keep_gcs_fed) if self.lockstep
@@ -210,7 +225,7 @@ class AutopilotProcess:
     def close(self) -> None:
         self.stop.set()
         self.link.close()
-        self.rec.add_metadata("params", {k: (int(v) if isinstance(v, bool) else v) for k, v in self.store.values.items()})
+        self.rec.add_metadata("params", params_metadata(self.store))
         self.rec.add_metadata("counters", {"rejected_state": self.own_input.rejected,
                                            "unsigned_refused": self.counters["unsigned_refused"],
                                            "overruns": self.pacer.overruns, **self.counters})

@@ -3,6 +3,12 @@
 log_time = wall clock, publish_time = sim time (both ns). Chunks are closed and the file
 flushed at least every ``flush_interval_s`` of wall time, so a ``kill -9`` loses at most that
 much; ``close()`` writes the summary and index (SIGINT/SIGTERM paths must call it).
+
+A new file per process start: an existing file is never truncated. ``path`` names the first
+start's file; when it exists (the process restarted, or was killed and started again) the
+recorder writes ``<stem>-r<N>.mcap`` with the first free N = 1, 2, ... instead, created
+exclusively; ``self.path`` is the file actually written (gcs_tools/mcap_files.py reads them back
+per vessel, in start order).
 """
 
 from __future__ import annotations
@@ -15,11 +21,21 @@ from mcap.writer import CompressionType, Writer
 from autopilot.msgs import file_descriptor_set
 
 
+def _create_new(path: Path):
+    """(path, file) of a file that did not exist: ``path``, else ``<stem>-r<N><suffix>``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    n = 0
+    while True:
+        candidate = path if n == 0 else path.with_name(f"{path.stem}-r{n}{path.suffix}")
+        try:
+            return candidate, open(candidate, "xb")
+        except FileExistsError:
+            n += 1
+
+
 class McapRecorder:
     def __init__(self, path: str | Path, flush_interval_s: float = 0.25, profile: str = "usv") -> None:
-        self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = open(self.path, "wb")
+        self.path, self._file = _create_new(Path(path))
         self._writer = Writer(self._file, chunk_size=256 * 1024, compression=CompressionType.ZSTD)
         self._writer.start(profile=profile, library="usv-formation-autopilot")
         self._schemas: dict[str, int] = {}

@@ -1,5 +1,10 @@
 """Read a SITL run's MCAP logs back: per-follower series from the autopilots' logs, and the
-metrics / figures of ``usv-sim run`` computed from them (same metrics.json schema)."""
+metrics / figures of ``usv-sim run`` computed from them (same metrics.json schema).
+
+Logs of killed processes are read too (mcap_files.py: no index needed, a torn tail dropped;
+``FollowerLog.complete`` is False), and a vessel whose autopilot restarted has one file per
+start (``autopilot-<sysid>-r<N>.mcap``): its series are the files joined in start order, its
+parameters the last file's, its counters summed over the files."""
 
 from __future__ import annotations
 
@@ -9,6 +14,8 @@ from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
+
+from gcs_tools.mcap_files import McapLog, autopilot_files
 
 
 @dataclass
@@ -27,6 +34,8 @@ class FollowerLog:
     failsafe: np.ndarray
     params: dict = field(default_factory=dict)
     counters: dict = field(default_factory=dict)
+    complete: bool = True  # every file ended with its footer (False: a process was killed)
+    files: int = 1  # process starts joined in this log
 
     @property
     def geometry(self):
@@ -35,24 +44,42 @@ class FollowerLog:
         return Geometry(float(self.params.get("FORM_DIST_M", "nan")), math.radians(float(self.params.get("FORM_ANG_DEG", "nan"))))
 
 
-def read_autopilot_log(path: str | Path) -> FollowerLog:
-    from mcap.reader import make_reader
-
+def _rows(path: Path) -> tuple[list, McapLog]:
+    """One [status, state_in or None, target or None] per loop tick, in write order."""
     from autopilot.msgs import ControllerStatus, VesselState
 
-    rows = []  # one per loop tick: [status, state_in or None, target or None], in write order
-    with open(path, "rb") as f:
-        r = make_reader(f)
-        meta = {m.name: dict(m.metadata) for m in r.iter_metadata()}
-        sysid = int(meta.get("config", {}).get("sysid", 0))
-        for _, ch, m in r.iter_messages(log_time_order=False):
-            if ch.topic.endswith("/status"):
-                rows.append([ControllerStatus.FromString(m.data), None, None])
-            elif ch.topic.endswith("/state_in") and rows:
-                rows[-1][1] = VesselState.FromString(m.data)
-            elif ch.topic.endswith("/target") and rows:
-                rows[-1][2] = VesselState.FromString(m.data)
-    rows = [r_ for r_ in rows if r_[1] is not None]
+    rows = []
+    log = McapLog(path)
+    for _, topic, m in log.messages():
+        if topic.endswith("/status"):
+            rows.append([ControllerStatus.FromString(m.data), None, None])
+        elif topic.endswith("/state_in") and rows:
+            rows[-1][1] = VesselState.FromString(m.data)
+        elif topic.endswith("/target") and rows:
+            rows[-1][2] = VesselState.FromString(m.data)
+    return [r_ for r_ in rows if r_[1] is not None], log
+
+
+def _summed(counters: list[dict]) -> dict:
+    out: dict = {}
+    for c in counters:
+        for k, v in c.items():
+            try:
+                out[k] = out.get(k, 0) + int(float(v))
+            except ValueError:
+                out[k] = v
+    return out
+
+
+def read_autopilot_log(*paths: str | Path) -> FollowerLog:
+    """One vessel's log: one file, or the files of its process starts in start order."""
+    rows, logs = [], []
+    for p in paths:
+        r, lg = _rows(Path(p))
+        rows += r
+        logs.append(lg)
+    meta = {k: v for lg in logs for k, v in lg.metadata.items()}  # the last start's params
+    sysid = int(meta.get("config", {}).get("sysid", 0))
     st = [r_[0] for r_ in rows]
     states = [r_[1] for r_ in rows]
     nan6 = [math.nan] * 6
@@ -70,14 +97,15 @@ def read_autopilot_log(path: str | Path) -> FollowerLog:
         mode=np.array([s.mode for s in st]), lateness_ms=np.array([s.lateness_ns * 1e-6 for s in st]),
         compute_ms=np.array([s.compute_ns * 1e-6 for s in st]),
         failsafe=np.array([s.failsafe for s in st]),
-        params=meta.get("params", {}), counters=meta.get("counters", {}),
+        params=meta.get("params", {}), counters=_summed([lg.metadata.get("counters", {}) for lg in logs]),
+        complete=all(lg.complete for lg in logs), files=len(logs),
     )
 
 
 def follower_logs(log_dir: str | Path) -> list[FollowerLog]:
     out = []
-    for p in sorted(Path(log_dir).glob("autopilot-*.mcap"), key=lambda p: int(p.stem.split("-")[1])):
-        lg = read_autopilot_log(p)
+    for paths in autopilot_files(log_dir).values():
+        lg = read_autopilot_log(*paths)
         if lg.role in ("follower", "leader") and len(lg.t_s):
             out.append(lg)
     return out
@@ -104,6 +132,7 @@ def metrics_from_logs(log_dir: str | Path, scenario: str = "sitl") -> tuple[dict
             "ticks": int(len(lg.t_s)), "overruns": int(float(lg.counters.get("overruns", 0))),
             "lateness_p50_ms": float(np.median(lat)), "lateness_p99_ms": float(np.percentile(lat, 99)),
             "lateness_max_ms": float(np.max(lat)), "compute_p99_ms": float(np.percentile(lg.compute_ms, 99)),
+            "process_starts": lg.files, "log_complete": lg.complete,  # False: killed, counters partial
         }
         if not np.all(np.isfinite(lg.state)):
             out["stable"] = False
@@ -134,27 +163,24 @@ def content_digest(log_dir: str | Path) -> dict[tuple[str, str], tuple[str, int]
     give the same digest; so does a change that must not alter behaviour."""
     import hashlib
 
-    from mcap.reader import make_reader
-
     from autopilot.msgs import ControllerStatus, PlantTick
 
     typed = {"usv.v1.ControllerStatus": ControllerStatus, "usv.v1.PlantTick": PlantTick}
     out = {}
     for p in sorted(Path(log_dir).glob("*.mcap")):
         acc: dict[str, list] = {}
-        with open(p, "rb") as f:
-            for sch, ch, m in make_reader(f).iter_messages(log_time_order=False):
-                data = m.data
-                cls = typed.get(sch.name)
-                if cls is not None:
-                    msg = cls.FromString(data)
-                    for name in WALL_CLOCK_FIELDS:
-                        if name in cls.DESCRIPTOR.fields_by_name:
-                            setattr(msg, name, 0)
-                    data = msg.SerializeToString()
-                h = acc.setdefault(ch.topic, [hashlib.sha256(), 0])
-                h[0].update(data)
-                h[0].update(m.publish_time.to_bytes(8, "little", signed=True))
-                h[1] += 1
+        for schema, topic, m in McapLog(p).messages():
+            data = m.data
+            cls = typed.get(schema)
+            if cls is not None:
+                msg = cls.FromString(data)
+                for name in WALL_CLOCK_FIELDS:
+                    if name in cls.DESCRIPTOR.fields_by_name:
+                        setattr(msg, name, 0)
+                data = msg.SerializeToString()
+            h = acc.setdefault(topic, [hashlib.sha256(), 0])
+            h[0].update(data)
+            h[0].update(m.publish_time.to_bytes(8, "little", signed=True))
+            h[1] += 1
         out.update({(p.name, t): (h.hexdigest(), n) for t, (h, n) in acc.items()})
     return out

@@ -158,6 +158,10 @@ def summary_table(log_dir: Path, scenario: str) -> tuple[str, dict, bool]:
         rows.append(f"{vid:>5}  {fd:15.3f}  {fa:19.4f}  {v['rms_distance_m']:10.3f}  {v['rms_angle_rad']:13.4f}  "
                     f"{v['peak_u']:10.2f}  {v['settle_distance_s'] if v['settle_distance_s'] is not None else float('nan'):8.1f}  "
                     f"{loop['overruns']:8d}  {loop['lateness_p99_ms']:15.2f}  {'yes' if conv else 'NO'}")
+    for lg in finals.values():
+        if not lg.complete or lg.files > 1:
+            rows.append(f"  sysid {lg.sysid}: {lg.files} process start(s) joined"
+                        + ("" if lg.complete else "; a log ends without its index (process killed), read up to its torn tail"))
     return "\n".join(rows), m, ok_all
 
 

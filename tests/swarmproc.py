@@ -66,23 +66,21 @@ def line_formation(tmp_path: Path, pacing: str = "lockstep", rate_hz: float = 50
 
 def follower_log_metrics(path: Path, vid: int, dist_d: float, angle_d: float) -> tuple[dict, dict]:
     """metrics.json-style numbers of one follower from its autopilot MCAP, plus the raw series."""
-    from mcap.reader import make_reader
-
     from autopilot.msgs import ActuatorCommand, ControllerStatus, VesselState
+    from gcs_tools.mcap_files import McapLog
     from sitl_plant.metrics import vessel_metrics
 
     st, sin, cmd = {}, {}, {}
-    with open(path, "rb") as f:
-        for _, ch, m in make_reader(f).iter_messages():
-            if ch.topic == f"usv/{vid}/status":
-                s = ControllerStatus.FromString(m.data)
-                st[s.tick] = s
-            elif ch.topic == f"usv/{vid}/state_in":
-                s = VesselState.FromString(m.data)
-                sin[s.tick] = s
-            elif ch.topic == f"usv/{vid}/cmd":
-                c = ActuatorCommand.FromString(m.data)
-                cmd[c.state_tick] = c
+    for _, topic, m in McapLog(path).messages():  # a killed process's log too (no index needed)
+        if topic == f"usv/{vid}/status":
+            s = ControllerStatus.FromString(m.data)
+            st[s.tick] = s
+        elif topic == f"usv/{vid}/state_in":
+            s = VesselState.FromString(m.data)
+            sin[s.tick] = s
+        elif topic == f"usv/{vid}/cmd":
+            c = ActuatorCommand.FromString(m.data)
+            cmd[c.state_tick] = c
     ticks = sorted(set(st) & set(sin))
     t = np.array([sin[k].stamp_ns * 1e-9 for k in ticks])
     dist = np.array([st[k].dist_m for k in ticks])
