@@ -145,3 +145,21 @@ def test_continue_failsafe_after_a_new_foll_sysid_holds_instead_of_raising(tmp_p
     for t in (2.02, 2.04, 2.06):
         plan = role.plan(t, own, leader.snapshot(t)[0])
         assert plan.mode is CommandMode.COMMAND_MODE_HOLD and plan.target is not None
+
+
+def test_a_second_recorder_on_the_same_path_writes_a_new_file_and_truncates_nothing(tmp_path):
+    from autopilot.recorder import McapRecorder
+    from autopilot.records import stop_message
+    from gcs_tools.mcap_files import McapLog, autopilot_files
+
+    paths = []
+    for run in range(3):
+        rec = McapRecorder(tmp_path / "autopilot-2.mcap")
+        for k in range(10 * (run + 1)):
+            rec.write("usv/2/cmd", stop_message(2, k), k)
+        rec.close()
+        paths.append(rec.path)
+    assert [p.name for p in paths] == ["autopilot-2.mcap", "autopilot-2-r1.mcap", "autopilot-2-r2.mcap"]
+    assert [len(McapLog(p).read_all()) for p in paths] == [10, 20, 30], "every start's file kept whole"
+    (tmp_path / "autopilot-10.mcap").write_bytes(b"")
+    assert autopilot_files(tmp_path) == {2: paths, 10: [tmp_path / "autopilot-10.mcap"]}

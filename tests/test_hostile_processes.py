@@ -1,14 +1,19 @@
 """Issue 13 against real processes (plant, virtual leader, follower in lockstep; real zenoh on
 loopback, real MAVLink UDP): spoofed leader fixes, killed and restarted autopilots."""
 
+import json
 import math
+import os
 import signal
+import subprocess
 import threading
+import time
 
 import numpy as np
 from pymavlink import mavutil
 
 from autopilot.msgs import CommandMode
+from conftest import cli
 from plantproc import free_port, start_plant, stop
 from swarmproc import follower_log_metrics, start_autopilot, write_vessel_config
 
@@ -111,3 +116,63 @@ def test_spoofed_leader_fixes_never_pull_a_follower_off_its_slot(tmp_path):
     with open(logs / "autopilot-2.mcap", "rb") as f:
         counters = {m.name: m.metadata for m in make_reader(f).iter_metadata()}["counters"]
     assert int(counters["leader_jump"]) == spoofer.sent > 40, (counters, spoofer.sent)
+
+
+def _wait_for(cond, timeout_s: float, what: str) -> None:
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if cond():
+            return
+        time.sleep(0.05)
+    raise TimeoutError(what)
+
+
+def _status_ticks(path):
+    from gcs_tools.mcap_files import McapLog
+
+    lg = McapLog(path)
+    return [m.log_time for _, topic, m in lg.messages({"usv/2/status"})], lg
+
+
+def test_a_killed_then_restarted_autopilot_keeps_both_logs_and_both_are_reported(tmp_path):
+    """SIGKILL a real-time follower, start it again: the killed run's MCAP is kept (a new file per
+    start), loses at most a flush interval, and `usv-gcs report` and the swarm summary read both."""
+    zport, gcs_port, peer = free_port(), free_port(), free_port()
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    lead = write_vessel_config(tmp_path / "v1.toml", 1, "virtual-leader",
+                               [f"udpout:127.0.0.1:{gcs_port}", f"udpout:127.0.0.1:{peer}"], zport, "realtime", logs, {})
+    foll = write_vessel_config(tmp_path / "v2.toml", 2, "follower", [f"udpin:127.0.0.1:{peer}"], zport, "realtime",
+                               logs, {"FORM_DIST_M": 5.0, "FORM_ANG_DEG": 90.0})
+    plant = start_plant(zport, "--scenario", "paper-line")
+    aps = [start_autopilot(lead), start_autopilot(foll)]
+    first = logs / "autopilot-2.mcap"
+    try:
+        _wait_for(lambda: len(_status_ticks(first)[0]) > 100, 30, "the follower logs")
+        time.sleep(0.6)  # into a flush interval
+        killed_at_ns = time.time_ns()
+        os.kill(aps[1].pid, signal.SIGKILL)
+        aps[1].wait(10)
+        aps[1] = start_autopilot(foll)
+        _wait_for(lambda: (logs / "autopilot-2-r1.mcap").exists() and
+                  len(_status_ticks(logs / "autopilot-2-r1.mcap")[0]) > 100, 30, "the restarted follower logs")
+    finally:
+        rcs = [stop(a, signal.SIGINT)[0] for a in aps]
+        stop(plant, signal.SIGINT)
+    assert rcs[1] == 0
+    ticks, killed = _status_ticks(first)
+    assert not killed.complete and len(ticks) > 100, "the killed run's log is kept, read without its index"
+    lost_s = (killed_at_ns - ticks[-1]) * 1e-9
+    assert 0.0 <= lost_s < 0.35, f"{lost_s:.3f} s of log lost at the kill (flush interval 0.25 s)"
+    ticks2, restarted = _status_ticks(logs / "autopilot-2-r1.mcap")
+    assert restarted.complete and ticks2[0] > ticks[-1]
+    rep = subprocess.run([cli("usv-gcs"), "report", str(logs), "--out", str(tmp_path / "report")],
+                         capture_output=True, text=True, timeout=120)
+    assert rep.returncode == 0, rep.stderr[-2000:]
+    loop = json.loads((tmp_path / "report" / "metrics.json").read_text())["loop"]["2"]
+    assert loop["process_starts"] == 2 and loop["log_complete"] is False
+    assert loop["ticks"] > 0.95 * (len(ticks) + len(ticks2)), (loop["ticks"], len(ticks), len(ticks2))  # both runs
+    from gcs_tools.swarm import summary_table
+
+    table, _, _ = summary_table(logs, "paper-line")
+    assert "sysid 2: 2 process start(s) joined" in table and "process killed" in table, table
