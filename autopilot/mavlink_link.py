@@ -7,7 +7,8 @@ Writes: ``send(msg)`` -> every endpoint (a send error is logged at debug level: 
 Counts: ``counters`` (shared with the vehicle, reported in SYS_STATUS): rejected_input (read
         errors, BAD_DATA frames), unsigned_refused (signing on, unsigned frame of a kind that
         changes state: PARAM_SET, COMMAND_*, SET_MODE, MISSION uploads / clear / set-current,
-        SETUP_SIGNING)
+        SETUP_SIGNING), handler_errors (``on_message`` raised: logged once with its traceback,
+        then counted; the reader thread goes on, so a handler's fault never silences the link)
 
 Transport only: what a message means is the vehicle's and the roles' business.
 """
@@ -88,7 +89,12 @@ class MavlinkLink:
                 continue
             if msg.get_srcSystem() == self.sysid:
                 continue
-            on_message(msg)
+            try:
+                on_message(msg)
+            except Exception:  # noqa: BLE001 - a handler's bug must not take the link down with it
+                self.counters["handler_errors"] += 1
+                if self.counters["handler_errors"] == 1:  # the first with its traceback, then counted only
+                    log.exception("handling %s failed; the link goes on (further failures counted)", msg.get_type())
 
     def _allow_unsigned(self, mav_obj, msg_id: int) -> bool:
         """With signing on, unsigned telemetry passes; unsigned PARAM_SET, COMMAND_* and

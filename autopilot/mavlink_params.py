@@ -1,12 +1,15 @@
 """The MAVLink PARAM protocol of one vessel over the one parameter table (param_store.py).
 
 PARAM_REQUEST_LIST / PARAM_REQUEST_READ answered with PARAM_VALUE; every PARAM_SET echoed with
-the current value (refused ones with a STATUSTEXT saying why, and counted in rejected_param);
+the current value (refused ones with a STATUSTEXT saying why, and counted in rejected_param; a
+valid value the disk would not store is not applied, STATUSTEXT ERROR, counted in
+param_store_failed);
 integers C_CAST (advertised) or BYTEWISE (detected from the value and echoed the same way).
 """
 
 from __future__ import annotations
 
+import logging
 import math
 from collections import Counter
 from typing import Callable
@@ -14,7 +17,9 @@ from typing import Callable
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.control.params import ParamError
-from autopilot.param_store import ALL_PARAMS, ParamEncoding, ParamStore, decode, encode, mav_type
+from autopilot.param_store import ALL_PARAMS, ParamEncoding, ParamStorageError, ParamStore, decode, encode, mav_type
+
+log = logging.getLogger("usv-autopilot")
 
 
 class ParamProtocol:
@@ -70,6 +75,11 @@ class ParamProtocol:
         try:
             self.store.set(spec.name, decode(spec, value, ptype, enc))
             changed = True
+        except ParamStorageError as exc:  # valid, but the disk refused it: not applied
+            self.counters["param_store_failed"] += 1
+            self.statustext(f"PARAM_SET {exc}"[:50], mav.MAV_SEVERITY_ERROR)
+            log.error("PARAM_SET %s", exc)
+            changed = False
         except ParamError as exc:
             self.counters["rejected_param"] += 1
             self.statustext(f"PARAM_SET refused: {exc}"[:50], mav.MAV_SEVERITY_WARNING)

@@ -5,7 +5,14 @@ One table (``autopilot.control.params.PARAM_TABLE`` plus the vehicle rows of
 
 - ``set(name, value)`` validates (range, NaN, type) and raises ``ParamError`` naming the
   parameter; an accepted value is written to disk atomically (temp file + fsync + rename), so it
-  survives a restart and a crash never leaves a half-written file.
+  survives a restart and a crash never leaves a half-written file. When it cannot be written
+  (disk full, read-only, the directory gone: any OSError) the change is not applied either and
+  ``ParamStorageError`` (a ParamError) says so: a value the GCS sees is always one a restart keeps.
+- A parameter file that cannot be parsed at start is never overwritten: it is renamed to
+  ``<name>.corrupt-<UTC time>`` (kept for the operator) and the defaults are used, with a
+  ``load_errors`` line saying where it went (logged as an error; pre-arm refuses "param file
+  unreadable"). If it cannot be moved aside, nothing is stored (every PARAM_SET refused) rather
+  than overwrite it.
 - MAVLink carries every value in a float32 ``param_value``. Integer and enum rows are
   ``MAV_PARAM_TYPE_INT32``: with ``C_CAST`` encoding (ArduPilot / MAVProxy) the float holds the
   integer's value; with ``BYTEWISE`` (PX4 / MAVSDK) it holds the integer's bytes. The vehicle
@@ -21,6 +28,7 @@ import math
 import os
 import struct
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
@@ -165,6 +173,10 @@ def _round32(spec: ParamSpec, value: Any) -> Any:
     return struct.unpack("<f", struct.pack("<f", value))[0]
 
 
+class ParamStorageError(ParamError):
+    """A valid value that could not be stored (so it was not applied)."""
+
+
 class ParamStore:
     """Current values of every parameter, persisted as JSON at ``path`` (None: memory only)."""
 
@@ -174,6 +186,7 @@ class ParamStore:
         for name, v in PRACTICAL_DEFAULTS.items():
             self.values[name] = self.spec(name).coerce(v)
         self.load_errors: list[str] = []
+        self._no_store_reason = ""  # set when a corrupt file could not be moved aside: never overwrite it
         for name, v in (overrides or {}).items():
             self.values[name.upper()] = self.spec(name).coerce(v)
         if self.path and self.path.exists():
@@ -196,8 +209,8 @@ class ParamStore:
             stored = json.loads(self.path.read_text())
             if not isinstance(stored, dict):
                 raise ValueError("not a JSON object")
-        except (OSError, ValueError) as exc:
-            self.load_errors.append(f"{self.path}: unreadable ({exc}); using defaults")
+        except (OSError, ValueError) as exc:  # ValueError: bad JSON, not UTF-8, not an object
+            self.load_errors.append(f"{self.path}: unreadable ({exc}); using defaults; {self._move_aside()}")
             return
         for name, v in stored.items():
             if isinstance(v, str) and v in ("inf", "-inf"):
@@ -206,6 +219,19 @@ class ParamStore:
                 self.values[self.spec(name).name] = self.spec(name).coerce(v)
             except ParamError as exc:
                 self.load_errors.append(f"{self.path}: {exc}; kept {self.values.get(name.upper())!r}")
+
+    def _move_aside(self) -> str:
+        stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
+        aside = self.path.with_name(f"{self.path.name}.corrupt-{stamp}")
+        n = 1
+        while aside.exists():
+            aside, n = self.path.with_name(f"{self.path.name}.corrupt-{stamp}-{n}"), n + 1
+        try:
+            os.rename(self.path, aside)
+        except OSError as exc:
+            self._no_store_reason = f"corrupt {self.path.name} could not be moved aside"
+            return f"could not move it aside ({exc}): parameter changes will not be stored"
+        return f"kept as {aside.name}"
 
     def get(self, name: str) -> Any:
         return self.values[self.spec(name).name]
@@ -219,8 +245,11 @@ class ParamStore:
         candidate = dict(self.values)
         candidate[spec.name] = v
         self._validate_whole(candidate)
+        try:
+            self._save(candidate)
+        except OSError as exc:
+            raise ParamStorageError(f"{spec.name}: not stored ({exc.strerror or exc})") from exc
         self.values = candidate
-        self._save()
         return v
 
     def _validate_whole(self, values: dict[str, Any]) -> None:
@@ -232,11 +261,13 @@ class ParamStore:
     def controller_params(self) -> ControllerParams:
         return ControllerParams(**{p.key: self.values[p.name] for p in PARAM_TABLE})
 
-    def _save(self) -> None:
+    def _save(self, values: dict[str, Any]) -> None:
         if self.path is None:
             return
+        if self._no_store_reason:
+            raise OSError(self._no_store_reason)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        plain = {k: (int(v) if isinstance(v, enum.IntEnum) else v) for k, v in self.values.items()}
+        plain = {k: (int(v) if isinstance(v, enum.IntEnum) else v) for k, v in values.items()}
         text = json.dumps({k: (str(v) if isinstance(v, float) and not math.isfinite(v) else v)
                            for k, v in plain.items()}, indent=1, sort_keys=True)
         fd, tmp = tempfile.mkstemp(prefix=self.path.name + ".", dir=self.path.parent)

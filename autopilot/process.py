@@ -82,8 +82,8 @@ class AutopilotProcess:
         self.lockstep = cfg.pacing is Pacing.LOCKSTEP
         self.stop = threading.Event()
         self.store = ParamStore(cfg.param_file, cfg.params)
-        for e in self.store.load_errors:
-            log.warning("%s", e)
+        for e in self.store.load_errors:  # a corrupt file (moved aside) is an error, a refused value a warning
+            (log.error if "unreadable" in e else log.warning)("%s", e)
         self.ctrl = FormationController(self.store.controller_params())
         self.nav = Navigator.from_params(self.store.controller_params())  # None: NAV_ENABLE = 0
         self.counters: Counter = Counter()
