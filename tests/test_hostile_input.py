@@ -14,7 +14,7 @@ from autopilot.leader_input import LeaderInput
 from autopilot.leader_tracker import LeaderTracker
 from autopilot.mavlink_vehicle import MavlinkVehicle
 from autopilot.msgs import CommandMode
-from autopilot.param_store import ParamStore
+from autopilot.param_store import ParamEncoding, ParamStore
 from autopilot.roles import make_role
 from autopilot.config import Role as RoleName
 
@@ -163,3 +163,65 @@ def test_a_second_recorder_on_the_same_path_writes_a_new_file_and_truncates_noth
     assert [len(McapLog(p).read_all()) for p in paths] == [10, 20, 30], "every start's file kept whole"
     (tmp_path / "autopilot-10.mcap").write_bytes(b"")
     assert autopilot_files(tmp_path) == {2: paths, 10: [tmp_path / "autopilot-10.mcap"]}
+
+
+# --- storage ----------------------------------------------------------------------------
+def _break_dir(path):
+    """The parameter file's directory replaced by a plain file: every save fails with an
+    OSError, even as root (who ignores permissions)."""
+    import shutil
+
+    shutil.rmtree(path)
+    path.write_text("not a directory\n")
+
+
+def test_a_parameter_the_disk_refuses_is_not_applied_and_the_protocol_says_so(tmp_path):
+    from autopilot.mavlink_params import ParamProtocol
+    from autopilot.param_store import ParamStorageError
+
+    d = tmp_path / "params"
+    store = ParamStore(d / "p.json")
+    store.set("FORM_DIST_M", 6.0)
+    _break_dir(d)
+    with pytest.raises(ParamStorageError, match="FORM_DIST_M: not stored"):
+        store.set("FORM_DIST_M", 7.0)
+    assert store.get("FORM_DIST_M") == 6.0, "not applied: a restart would not have it"
+    sent, texts, counters = [], [], Counter()
+    proto = ParamProtocol(store, mav.MAVLink(None, 7, 1), sent.append, lambda t, s=6: texts.append((s, t)), counters,
+                          ParamEncoding.C_CAST)
+    proto._param_set("FORM_DIST_M", 8.0, mav.MAV_PARAM_TYPE_REAL32)
+    echo = [m for m in sent if m.get_type() == "PARAM_VALUE"]
+    assert len(echo) == 1 and echo[0].param_value == 6.0, "the old value echoed"
+    assert texts == [(mav.MAV_SEVERITY_ERROR, "PARAM_SET FORM_DIST_M: not stored (File exists)")], texts
+    assert counters["param_store_failed"] == 1 and counters["rejected_param"] == 0
+
+
+@pytest.mark.parametrize("content", [b"{not json", b"\xff\xfe garbage", b"[1, 2]"])
+def test_a_corrupt_parameter_file_is_moved_aside_not_overwritten(tmp_path, content):
+    path = tmp_path / "params.json"
+    path.write_bytes(content)
+    store = ParamStore(path)
+    assert store.get("FORM_DIST_M") == 5.0
+    aside = list(tmp_path.glob("params.json.corrupt-*"))
+    assert len(aside) == 1 and aside[0].read_bytes() == content, "the operator's file is kept as it was"
+    assert "unreadable" in store.load_errors[0] and f"kept as {aside[0].name}" in store.load_errors[0]
+    store.set("FORM_DIST_M", 6.0)  # the next set writes a fresh file, the corrupt one stays aside
+    assert ParamStore(path).get("FORM_DIST_M") == 6.0 and aside[0].read_bytes() == content
+
+
+def test_a_corrupt_file_that_cannot_be_moved_aside_is_never_overwritten(tmp_path, monkeypatch):
+    from autopilot import param_store
+    from autopilot.param_store import ParamStorageError
+
+    path = tmp_path / "params.json"
+    path.write_text("{not json")
+
+    def no_rename(a, b):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(param_store.os, "rename", no_rename)
+    store = ParamStore(path)
+    assert "parameter changes will not be stored" in store.load_errors[0]
+    with pytest.raises(ParamStorageError):
+        store.set("FORM_DIST_M", 6.0)
+    assert path.read_text() == "{not json"

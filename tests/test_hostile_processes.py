@@ -176,3 +176,55 @@ def test_a_killed_then_restarted_autopilot_keeps_both_logs_and_both_are_reported
 
     table, _, _ = summary_table(logs, "paper-line")
     assert "sysid 2: 2 process start(s) joined" in table and "process killed" in table, table
+
+
+def test_a_parameter_the_disk_refuses_leaves_the_gcs_link_alive(tmp_path):
+    """The parameter file's directory turns into a plain file under a running autopilot: a
+    PARAM_SET is echoed with the old value and an ERROR STATUSTEXT, and the link keeps answering
+    (the reader thread used to die on the OSError, and the GCS link with it)."""
+    from pymavlink.dialects.v20 import common as mav
+
+    gcs_port = free_port()
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    pdir = tmp_path / "params"
+    cfg = write_vessel_config(tmp_path / "v7.toml", 7, "follower", [f"udpout:127.0.0.1:{gcs_port}"], free_port(),
+                              "realtime", logs, {"FORM_DIST_M": 5.0})
+    cfg.write_text(cfg.read_text().replace(f'param_file = "{logs}/params-7.json"', f'param_file = "{pdir}/p.json"'))
+    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255, source_component=190,
+                                     dialect="common")
+
+    def recv(cond, timeout_s=5.0):
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            m = gcs.recv_match(type=["PARAM_VALUE", "STATUSTEXT", "HEARTBEAT"], blocking=True, timeout=0.2)
+            if m is not None and m.get_srcSystem() == 7 and cond(m):
+                return m
+        return None
+
+    ap = start_autopilot(cfg)
+    try:
+        assert recv(lambda m: m.get_type() == "HEARTBEAT") is not None
+        gcs.mav.param_set_send(7, 1, b"FORM_DIST_M", 6.0, mav.MAV_PARAM_TYPE_REAL32)
+        assert recv(lambda m: m.get_type() == "PARAM_VALUE" and m.param_value == 6.0) is not None, "stored"
+        import shutil
+
+        shutil.rmtree(pdir)
+        pdir.write_text("")  # no directory: saving raises an OSError, as root too
+        texts = []
+        gcs.mav.param_set_send(7, 1, b"FORM_DIST_M", 7.0, mav.MAV_PARAM_TYPE_REAL32)
+        echo = recv(lambda m: m.get_type() == "PARAM_VALUE" and m.param_id == "FORM_DIST_M"
+                    or (m.get_type() == "STATUSTEXT" and texts.append((m.severity, m.text))))
+        assert echo is not None and echo.param_value == 6.0, "the old value echoed: not applied"
+        said = any("not stored" in t for _, t in texts) or \
+            recv(lambda m: m.get_type() == "STATUSTEXT" and "not stored" in m.text, 2.0) is not None
+        assert said, texts
+        for _ in range(3):  # the link goes on answering
+            gcs.mav.param_request_read_send(7, 1, b"FORM_DIST_M", -1)
+            m = recv(lambda m: m.get_type() == "PARAM_VALUE" and m.param_id == "FORM_DIST_M")
+            assert m is not None and m.param_value == 6.0
+    finally:
+        rc, err = stop(ap, signal.SIGINT)
+        gcs.close()
+    assert rc == 0, err[-2000:]
+    assert "Traceback" not in err and "FORM_DIST_M: not stored" in err
