@@ -53,7 +53,7 @@ from autopilot.pacing import LockstepPacer, RealtimePacer, Tick
 from autopilot.param_store import ParamStore
 from autopilot.readiness import Readiness, make_mission
 from autopilot.recorder import McapRecorder
-from autopilot.records import command_message, status_message, stop_message, target_message
+from autopilot.records import command_message, new_epoch, status_message, stop_message, target_message
 from autopilot.roles import make_role
 from autopilot.zenoh_link import ZenohLink
 
@@ -99,7 +99,7 @@ class AutopilotProcess:
                                self._clock, self._now)
         self.zenoh = ZenohLink(cfg.sysid, cfg.zenoh_endpoint, self.role.liveliness, self.own_input.on_payload)
         self.rec = open_recorder(cfg, self.store)
-        self.seq = 0
+        self.seq, self.epoch = 0, new_epoch()  # commands: order within this start's epoch
         self.t_start = time.monotonic()
         self.pacer = (LockstepPacer(self.own_input, self._keep_gcs_fed) if self.lockstep
                       else RealtimePacer(cfg.rate_hz, cfg.time_scale, self.stop))
@@ -162,7 +162,7 @@ class AutopilotProcess:
             log.exception("tick %d failed; commanding zero", tick.index)
             try:
                 self.seq += 1
-                self.zenoh.publish_cmd(stop_message(self.cfg.sysid, self.seq).SerializeToString())
+                self.zenoh.publish_cmd(stop_message(self.cfg.sysid, self.seq, epoch=self.epoch).SerializeToString())
             except Exception:  # noqa: BLE001
                 pass
 
@@ -188,7 +188,8 @@ class AutopilotProcess:
             if not stale_own and self.vehicle.armed and plan.target is not None:
                 cmd, st = self.ctrl.update(1.0 / self.cfg.rate_hz, own, plan.target, plan.geometry)
                 tau_u, tau_r = cmd.tau_u_n, cmd.tau_r_nm
-            cmd_msg = command_message(self.cfg.sysid, stamp, self.seq, state_tick, tau_u, tau_r, plan.mode)
+            cmd_msg = command_message(self.cfg.sysid, stamp, self.seq, state_tick, tau_u, tau_r, plan.mode,
+                                      epoch=self.epoch)
             self.zenoh.publish_cmd(cmd_msg.SerializeToString())
         status = status_message(sysid=self.cfg.sysid, stamp_ns=stamp, seq=self.seq, tick=tick, st=st, tau_u_n=tau_u,
                                 tau_r_nm=tau_r, compute_ns=time.monotonic_ns() - t0, leader_age_s=leader_age,
@@ -207,7 +208,8 @@ class AutopilotProcess:
             self.vehicle.system_time(own_msg.stamp_ns // 1_000_000)  # the watermark for vessels following this one
             if not self.role.commands:  # the relay: acknowledge the tick, its telemetry is out
                 self.zenoh.publish_cmd(command_message(self.cfg.sysid, stamp, self.seq, state_tick, 0.0, 0.0,
-                                                       CommandMode.COMMAND_MODE_MANUAL).SerializeToString())
+                                                       CommandMode.COMMAND_MODE_MANUAL,
+                                                       epoch=self.epoch).SerializeToString())
 
     def _record(self, stamp, state_tick, status, own_msg, plan, cmd_msg) -> None:
         """MCAP, one message per loop per channel: status, cmd, own state used, tracked target."""

@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 import math
+import os
 
 from autopilot.control import VesselState
 from autopilot.mavlink_vehicle import Telemetry
@@ -22,15 +23,21 @@ def _age_ns(age_s: float) -> int:
     return int(min(age_s, 1e9) * 1e9) if math.isfinite(age_s) else -1
 
 
+def new_epoch() -> int:
+    """This process start's id for its commands (ActuatorCommand.epoch): random, never 0."""
+    return int.from_bytes(os.urandom(8), "little") | 1
+
+
 def command_message(sysid: int, stamp_ns: int, seq: int, state_tick: int, tau_u_n: float, tau_r_nm: float,
-                    mode: CommandMode) -> ActuatorCommand:
+                    mode: CommandMode, *, epoch: int) -> ActuatorCommand:
     return ActuatorCommand(schema_version=SCHEMA_VERSION, vessel_id=sysid, stamp_ns=stamp_ns, seq=seq,
-                           state_tick=state_tick, tau_u_n=tau_u_n, tau_r_nm=tau_r_nm, mode=mode)
+                           state_tick=state_tick, tau_u_n=tau_u_n, tau_r_nm=tau_r_nm, mode=mode, epoch=epoch)
 
 
-def stop_message(sysid: int, seq: int) -> ActuatorCommand:
+def stop_message(sysid: int, seq: int, *, epoch: int) -> ActuatorCommand:
     """Zero thrust and torque: what a failed tick sends."""
-    return ActuatorCommand(schema_version=SCHEMA_VERSION, vessel_id=sysid, seq=seq, mode=CommandMode.COMMAND_MODE_STOP)
+    return ActuatorCommand(schema_version=SCHEMA_VERSION, vessel_id=sysid, seq=seq, mode=CommandMode.COMMAND_MODE_STOP,
+                           epoch=epoch)
 
 
 def status_message(*, sysid: int, stamp_ns: int, seq: int, tick, st, tau_u_n: float, tau_r_nm: float,

@@ -153,19 +153,22 @@ def metrics_from_logs(log_dir: str | Path, scenario: str = "sitl") -> tuple[dict
     return out, res, scn
 
 
-# Fields that depend on the wall clock or on the machine's speed, not on the simulation.
-WALL_CLOCK_FIELDS = ("compute_ns", "wall_ns", "lateness_ns", "waited_ns")
+# Fields that depend on the wall clock or on the machine's speed, not on the simulation, or
+# (epoch: a random id per process start) on nothing the simulation does.
+WALL_CLOCK_FIELDS = ("compute_ns", "wall_ns", "lateness_ns", "waited_ns", "epoch")
 
 
 def content_digest(log_dir: str | Path) -> dict[tuple[str, str], tuple[str, int]]:
     """(file, topic) -> (sha256 of every message's data and publish_time, message count), with the
-    wall-clock fields of ControllerStatus and PlantTick zeroed. Two lockstep runs of one scenario
-    give the same digest; so does a change that must not alter behaviour."""
+    wall-clock fields of ControllerStatus and PlantTick and the epoch of ActuatorCommand zeroed.
+    Two lockstep runs of one scenario give the same digest; so does a change that must not alter
+    behaviour."""
     import hashlib
 
-    from autopilot.msgs import ControllerStatus, PlantTick
+    from autopilot.msgs import ActuatorCommand, ControllerStatus, PlantTick
 
-    typed = {"usv.v1.ControllerStatus": ControllerStatus, "usv.v1.PlantTick": PlantTick}
+    typed = {"usv.v1.ControllerStatus": ControllerStatus, "usv.v1.PlantTick": PlantTick,
+             "usv.v1.ActuatorCommand": ActuatorCommand}
     out = {}
     for p in sorted(Path(log_dir).glob("*.mcap")):
         acc: dict[str, list] = {}

@@ -156,7 +156,7 @@ def test_a_second_recorder_on_the_same_path_writes_a_new_file_and_truncates_noth
     for run in range(3):
         rec = McapRecorder(tmp_path / "autopilot-2.mcap")
         for k in range(10 * (run + 1)):
-            rec.write("usv/2/cmd", stop_message(2, k), k)
+            rec.write("usv/2/cmd", stop_message(2, k, epoch=1), k)
         rec.close()
         paths.append(rec.path)
     assert [p.name for p in paths] == ["autopilot-2.mcap", "autopilot-2-r1.mcap", "autopilot-2-r2.mcap"]

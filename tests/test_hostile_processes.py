@@ -144,7 +144,7 @@ def test_a_killed_then_restarted_autopilot_keeps_both_logs_and_both_are_reported
                                [f"udpout:127.0.0.1:{gcs_port}", f"udpout:127.0.0.1:{peer}"], zport, "realtime", logs, {})
     foll = write_vessel_config(tmp_path / "v2.toml", 2, "follower", [f"udpin:127.0.0.1:{peer}"], zport, "realtime",
                                logs, {"FORM_DIST_M": 5.0, "FORM_ANG_DEG": 90.0})
-    plant = start_plant(zport, "--scenario", "paper-line")
+    plant = start_plant(zport, "--scenario", "paper-line", "--mcap", str(logs / "plant.mcap"))
     aps = [start_autopilot(lead), start_autopilot(foll)]
     first = logs / "autopilot-2.mcap"
     try:
@@ -154,12 +154,24 @@ def test_a_killed_then_restarted_autopilot_keeps_both_logs_and_both_are_reported
         os.kill(aps[1].pid, signal.SIGKILL)
         aps[1].wait(10)
         aps[1] = start_autopilot(foll)
+        restarted_ns = time.time_ns()
         _wait_for(lambda: (logs / "autopilot-2-r1.mcap").exists() and
                   len(_status_ticks(logs / "autopilot-2-r1.mcap")[0]) > 100, 30, "the restarted follower logs")
     finally:
         rcs = [stop(a, signal.SIGINT)[0] for a in aps]
         stop(plant, signal.SIGINT)
     assert rcs[1] == 0
+    # the plant takes the restarted autopilot's commands at once (a new epoch), not after its old seq
+    from autopilot.msgs import ActuatorCommand
+    from gcs_tools.mcap_files import McapLog
+
+    plant_log = McapLog(logs / "plant.mcap")
+    applied = [(m.log_time, ActuatorCommand.FromString(m.data).mode)
+               for _, _, m in plant_log.messages({"usv/2/cmd_applied"})]
+    after = [mode for t, mode in applied if t > restarted_ns + 500_000_000]
+    assert len(after) > 50 and CommandMode.COMMAND_MODE_STOP not in after, "held, not stale, 0.5 s after the restart"
+    counters = plant_log.metadata["counters"]
+    assert counters["new_epochs"] == "2" and "rejected_out_of_order" not in counters, counters
     ticks, killed = _status_ticks(first)
     assert not killed.complete and len(ticks) > 100, "the killed run's log is kept, read without its index"
     lost_s = (killed_at_ns - ticks[-1]) * 1e-9

@@ -97,3 +97,26 @@ def test_geodesy_round_trip_and_scale():
         assert abs(xx - x) < 1e-6 and abs(yy - y) < 1e-6
     with pytest.raises(ValueError):
         GeoOrigin(95.0, 0.0)
+
+
+def test_neither_a_forged_seq_nor_a_restarted_autopilot_locks_a_vessel_out():
+    """Order is checked within one sender epoch while the command is live: a restart (new epoch)
+    is taken at once; a forged seq = 2**64 - 1 in the live epoch costs at most cmd_timeout_s."""
+    c = core(cmd_timeout_s=0.1)
+    a, b = 0x1234_5678_9ABC_DEF1, 0x0FED_CBA9_8765_4321
+    for k in range(1, 51):
+        assert c.submit(2, cmd(seq=k, epoch=a)) is None
+    assert c.submit(2, cmd(seq=1, epoch=b, tau_u_n=7.0)) is None, "a restarted autopilot: taken at once"
+    assert c.tau[0, 0] == 7.0 and c.new_epochs == 2  # (the first command was a new epoch too)
+    assert c.submit(2, cmd(seq=1, epoch=b)) == "out_of_order", "order still holds within the epoch"
+    assert c.submit(2, cmd(seq=2**64 - 1, epoch=b, tau_u_n=-1.0)) is None  # forged, in the live epoch
+    assert c.submit(2, cmd(seq=2, epoch=b)) == "out_of_order"
+    ticks = 0
+    while c.submit(2, cmd(seq=3 + ticks, epoch=b, tau_u_n=8.0)) is not None:
+        c.apply_timeouts()
+        c.step()
+        ticks += 1
+    assert ticks * c.h_s <= 0.1 + 2 * c.h_s, "locked out no longer than cmd_timeout_s"
+    assert c.tau[0, 0] == 8.0
+    assert c.submit(2, cmd(seq=2**64 - 1, epoch=0xBAD, tau_u_n=-1.0)) is None  # forged, another epoch
+    assert c.submit(2, cmd(seq=4 + ticks, epoch=b, tau_u_n=9.0)) is None and c.tau[0, 0] == 9.0, "no lockout at all"

@@ -24,15 +24,15 @@ _sym_db = _symbol_database.Default()
 
 
 
-DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x16\x61\x63tuator_command.proto\x12\x06usv.v1\"\xb5\x01\n\x0f\x41\x63tuatorCommand\x12\x16\n\x0eschema_version\x18\x01 \x01(\r\x12\x11\n\tvessel_id\x18\x02 \x01(\r\x12\x10\n\x08stamp_ns\x18\x03 \x01(\x03\x12\x0b\n\x03seq\x18\x04 \x01(\x04\x12\x12\n\nstate_tick\x18\x05 \x01(\x04\x12\x0f\n\x07tau_u_n\x18\x06 \x01(\x01\x12\x10\n\x08tau_r_nm\x18\x07 \x01(\x01\x12!\n\x04mode\x18\x08 \x01(\x0e\x32\x13.usv.v1.CommandMode*\x8e\x01\n\x0b\x43ommandMode\x12\x1c\n\x18\x43OMMAND_MODE_UNSPECIFIED\x10\x00\x12\x1a\n\x16\x43OMMAND_MODE_FORMATION\x10\x01\x12\x15\n\x11\x43OMMAND_MODE_HOLD\x10\x02\x12\x17\n\x13\x43OMMAND_MODE_MANUAL\x10\x03\x12\x15\n\x11\x43OMMAND_MODE_STOP\x10\x04\x62\x06proto3')
+DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x16\x61\x63tuator_command.proto\x12\x06usv.v1\"\xc4\x01\n\x0f\x41\x63tuatorCommand\x12\x16\n\x0eschema_version\x18\x01 \x01(\r\x12\x11\n\tvessel_id\x18\x02 \x01(\r\x12\x10\n\x08stamp_ns\x18\x03 \x01(\x03\x12\x0b\n\x03seq\x18\x04 \x01(\x04\x12\x12\n\nstate_tick\x18\x05 \x01(\x04\x12\x0f\n\x07tau_u_n\x18\x06 \x01(\x01\x12\x10\n\x08tau_r_nm\x18\x07 \x01(\x01\x12!\n\x04mode\x18\x08 \x01(\x0e\x32\x13.usv.v1.CommandMode\x12\r\n\x05\x65poch\x18\t \x01(\x04*\x8e\x01\n\x0b\x43ommandMode\x12\x1c\n\x18\x43OMMAND_MODE_UNSPECIFIED\x10\x00\x12\x1a\n\x16\x43OMMAND_MODE_FORMATION\x10\x01\x12\x15\n\x11\x43OMMAND_MODE_HOLD\x10\x02\x12\x17\n\x13\x43OMMAND_MODE_MANUAL\x10\x03\x12\x15\n\x11\x43OMMAND_MODE_STOP\x10\x04\x62\x06proto3')
 
 _globals = globals()
 _builder.BuildMessageAndEnumDescriptors(DESCRIPTOR, _globals)
 _builder.BuildTopDescriptorsAndMessages(DESCRIPTOR, 'actuator_command_pb2', _globals)
 if not _descriptor._USE_C_DESCRIPTORS:
   DESCRIPTOR._loaded_options = None
-  _globals['_COMMANDMODE']._serialized_start=219
-  _globals['_COMMANDMODE']._serialized_end=361
+  _globals['_COMMANDMODE']._serialized_start=234
+  _globals['_COMMANDMODE']._serialized_end=376
   _globals['_ACTUATORCOMMAND']._serialized_start=35
-  _globals['_ACTUATORCOMMAND']._serialized_end=216
+  _globals['_ACTUATORCOMMAND']._serialized_end=231
 # @@protoc_insertion_point(module_scope)

@@ -19,7 +19,7 @@ COMMAND_MODE_MANUAL: CommandMode
 COMMAND_MODE_STOP: CommandMode
 
 class ActuatorCommand(_message.Message):
-    __slots__ = ("schema_version", "vessel_id", "stamp_ns", "seq", "state_tick", "tau_u_n", "tau_r_nm", "mode")
+    __slots__ = ("schema_version", "vessel_id", "stamp_ns", "seq", "state_tick", "tau_u_n", "tau_r_nm", "mode", "epoch")
     SCHEMA_VERSION_FIELD_NUMBER: _ClassVar[int]
     VESSEL_ID_FIELD_NUMBER: _ClassVar[int]
     STAMP_NS_FIELD_NUMBER: _ClassVar[int]
@@ -28,6 +28,7 @@ class ActuatorCommand(_message.Message):
     TAU_U_N_FIELD_NUMBER: _ClassVar[int]
     TAU_R_NM_FIELD_NUMBER: _ClassVar[int]
     MODE_FIELD_NUMBER: _ClassVar[int]
+    EPOCH_FIELD_NUMBER: _ClassVar[int]
     schema_version: int
     vessel_id: int
     stamp_ns: int
@@ -36,4 +37,5 @@ class ActuatorCommand(_message.Message):
     tau_u_n: float
     tau_r_nm: float
     mode: CommandMode
-    def __init__(self, schema_version: _Optional[int] = ..., vessel_id: _Optional[int] = ..., stamp_ns: _Optional[int] = ..., seq: _Optional[int] = ..., state_tick: _Optional[int] = ..., tau_u_n: _Optional[float] = ..., tau_r_nm: _Optional[float] = ..., mode: _Optional[_Union[CommandMode, str]] = ...) -> None: ...
+    epoch: int
+    def __init__(self, schema_version: _Optional[int] = ..., vessel_id: _Optional[int] = ..., stamp_ns: _Optional[int] = ..., seq: _Optional[int] = ..., state_tick: _Optional[int] = ..., tau_u_n: _Optional[float] = ..., tau_r_nm: _Optional[float] = ..., mode: _Optional[_Union[CommandMode, str]] = ..., epoch: _Optional[int] = ...) -> None: ...

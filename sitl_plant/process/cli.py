@@ -191,7 +191,8 @@ class PlantProcess:
         if self.rec:
             self.rec.add_metadata("counters", {
                 "ticks": core.tick, "stale_events": core.stale_events, "lockstep_timeouts": self.lockstep_timeouts,
-                "overruns": self.overruns, **{f"rejected_{k}": v for k, v in core.rejected.items()}})
+                "overruns": self.overruns, "new_epochs": core.new_epochs,
+                **{f"rejected_{k}": v for k, v in core.rejected.items()}})
             self.rec.close()
         self.participants.close()
         for obj in [self.cmd_sub, *self.tokens]:
@@ -200,9 +201,9 @@ class PlantProcess:
             except Exception:  # noqa: BLE001 - shutting down anyway
                 pass
         self.session.close()
-        log.info("stopped at tick %d (t = %.2f s): stale events %d, lockstep timeouts %d, overruns %d, rejected %s",
-                 core.tick, core.t_s, core.stale_events, self.lockstep_timeouts, self.overruns,
-                 dict(core.rejected) or "none")
+        log.info("stopped at tick %d (t = %.2f s): stale events %d, lockstep timeouts %d, overruns %d, "
+                 "new command epochs %d, rejected %s", core.tick, core.t_s, core.stale_events, self.lockstep_timeouts,
+                 self.overruns, core.new_epochs, dict(core.rejected) or "none")
 
 
 def _record_measured(rec, measured, t_ns: int, wall: int) -> None:

@@ -2,7 +2,11 @@
 commands zeroed, bad payloads rejected and counted. ``process/cli.py`` wraps it in a zenoh process;
 tests drive it directly (injectable transport, STYLE.md 12).
 
-Reads:  ActuatorCommand payloads of ``usv/<id>/cmd`` (``submit``)
+Reads:  ActuatorCommand payloads of ``usv/<id>/cmd`` (``submit``). Order: within one sender
+        epoch (``ActuatorCommand.epoch``, a per-process start id) and while the vessel's command is
+        live, seq must increase (else ``out_of_order``); a new epoch (a restarted autopilot) is
+        taken at once, and a stale vessel (no command for cmd_timeout_s) takes any seq, so neither a
+        restart nor a forged seq = 2**64 - 1 locks a vessel out for longer than cmd_timeout_s.
 Writes: VesselState per vessel (``state_messages``), EnvironmentLoads, applied commands
 """
 
@@ -73,6 +77,8 @@ class PlantCore:
         self.tau = np.zeros((n, 2))  # applied (held) command
         self.cmd_stamp_ns = np.full(n, -1, dtype=np.int64)  # sim time the held command was accepted
         self.cmd_seq = [-1] * n
+        self.cmd_epoch = [0] * n  # the epoch (sender's start id) of the held command
+        self.new_epochs = 0  # commands taken from a new sender epoch (a restarted autopilot)
         self.cmd_state_tick = [-1] * n
         self.stale = [True] * n  # no command yet: zero thrust
         self.loads = scn.loads()
@@ -123,9 +129,12 @@ class PlantCore:
             return "non_finite"
         if abs(cmd.tau_u_n) > MAX_ABS_TAU_U_N or abs(cmd.tau_r_nm) > MAX_ABS_TAU_R_NM:
             return "out_of_range"
-        if cmd.seq <= self.cmd_seq[i]:
-            return "out_of_order"
-        self.cmd_seq[i] = cmd.seq
+        if cmd.epoch == self.cmd_epoch[i] and not self.stale[i]:
+            if cmd.seq <= self.cmd_seq[i]:
+                return "out_of_order"
+        elif cmd.epoch != self.cmd_epoch[i]:
+            self.new_epochs += 1  # a restarted autopilot: its own order starts again
+        self.cmd_seq[i], self.cmd_epoch[i] = cmd.seq, cmd.epoch
         self.cmd_state_tick[i] = cmd.state_tick
         stop = cmd.mode == CommandMode.COMMAND_MODE_STOP
         self.tau[i, 0] = 0.0 if stop else cmd.tau_u_n
