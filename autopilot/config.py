@@ -11,7 +11,10 @@
     [params]    initial parameter values by name (FORM_DIST_M = 5.0 ...); the param file wins
     [leader]    waypoints = [[x_n_m, y_e_m], ...] for the leader role's LEAD_PATH = waypoints
 
-``validate`` returns every problem at once, one message per field (``--check-config``).
+``validate`` returns every problem at once, one message per field (``--check-config``), and
+never raises anything else: a section that is not a table, a file that is not UTF-8, an endpoint
+whose port is not 1..65535, a signing key file that cannot be read (or is empty) are each one
+message, so the process never starts with what would crash it later.
 
 arm_on_start defaults to false: a process that (re)starts, e.g. under systemd on a boat, must not
 start driving by itself. With true (the SITL swarm) the vessel arms at the first tick at which
@@ -100,14 +103,18 @@ _ENDPOINT_PREFIXES = ("udpin:", "udpout:", "udp:", "tcp:", "tcpin:", "udpbcast:"
 def load(path: str | Path, overrides: dict[str, Any] | None = None) -> AutopilotConfig:
     p = Path(path)
     try:
-        doc = tomllib.loads(p.read_text())
+        doc = tomllib.loads(p.read_bytes().decode("utf-8"))
     except OSError as exc:
         raise ConfigError([f"{p}: cannot read ({exc.strerror})"]) from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError([f"{p}: not UTF-8 text (byte {exc.start}: {exc.reason})"]) from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError([f"{p}: TOML syntax error: {exc}"]) from None
     for dotted, value in (overrides or {}).items():
         sec, _, key = dotted.partition(".")
-        doc.setdefault(sec, {})[key] = value
+        table = doc.setdefault(sec, {})
+        if isinstance(table, dict):  # (a section that is not a table is reported by validate)
+            table[key] = value
     return validate(doc, source=str(p), base=p.parent)
 
 
@@ -120,6 +127,8 @@ class _Fields:
 
     def get(self, sec, key, kind, default=None, required=True):
         table = self.doc.get(sec, {})
+        if not isinstance(table, dict):  # reported once, by _unknown_fields
+            return default
         if key not in table:
             if required:
                 self.problems.append(f"{sec}.{key}: missing")
@@ -155,21 +164,36 @@ def _unknown_fields(doc: dict) -> list[str]:
     for sec, table in doc.items():
         if sec not in _KNOWN:
             out.append(f"{sec}: unknown section")
-        elif _KNOWN[sec] is not None and isinstance(table, dict):
+        elif not isinstance(table, dict):
+            out.append(f"{sec}: expected a table ([{sec}]), got {table!r}")
+        elif _KNOWN[sec] is not None:
             out += [f"{sec}.{k}: unknown field" for k in table if k not in _KNOWN[sec]]
     return out
 
 
-def _endpoint_problems(endpoints: list[str], zen: str) -> list[str]:
-    out = [f"mavlink.endpoints: {e!r} is not like udpout:HOST:PORT / udpin:HOST:PORT" for e in endpoints
-           if not e.startswith(_ENDPOINT_PREFIXES) or ":" not in e.split(":", 1)[1]]
-    if zen and not zen.startswith(("tcp/", "udp/", "tls/", "quic/")):
-        out.append(f"zenoh.endpoint: {zen!r} is not like tcp/127.0.0.1:7447")
+def _host_port_ok(address: str) -> bool:
+    """HOST:PORT with a non-empty host and a port 1..65535 (what the sockets will accept)."""
+    host, _, port = address.rpartition(":")
+    return bool(host) and port.isdigit() and 1 <= int(port) <= 65535
+
+
+def _endpoint_problems(endpoints: list[str], zen: str, key_file: Path | None) -> list[str]:
+    out = [f"mavlink.endpoints: {e!r} is not like udpout:HOST:PORT / udpin:HOST:PORT (port 1..65535)"
+           for e in endpoints if not e.startswith(_ENDPOINT_PREFIXES) or not _host_port_ok(e.split(":", 1)[1])]
+    if zen and (not zen.startswith(("tcp/", "udp/", "tls/", "quic/")) or not _host_port_ok(zen.split("/", 1)[1])):
+        out.append(f"zenoh.endpoint: {zen!r} is not like tcp/127.0.0.1:7447 (port 1..65535)")
+    if key_file is not None:
+        try:
+            if not key_file.read_bytes().strip():
+                out.append(f"mavlink.signing_key_file: {key_file} is empty")
+        except OSError as exc:
+            out.append(f"mavlink.signing_key_file: {key_file}: cannot read ({exc.strerror})")
     return out
 
 
 def _waypoints(doc: dict, problems: list[str]) -> list:
-    wps = doc.get("leader", {}).get("waypoints", [])
+    leader = doc.get("leader", {})
+    wps = leader.get("waypoints", []) if isinstance(leader, dict) else []
     if not (isinstance(wps, list) and all(isinstance(p, list) and len(p) == 2 and all(
             isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in p) for p in wps)):
         problems.append("leader.waypoints: expected a list of [x_n_m, y_e_m] pairs")
@@ -192,9 +216,12 @@ def _param_problems(params: dict) -> list[str]:
 
 
 def validate(doc: dict, source: str = "", base: Path = Path(".")) -> AutopilotConfig:
+    def path_of(s):
+        return None if not s else (Path(s) if Path(s).is_absolute() else base / s)
+
     f = _Fields(doc)
     f.problems += _unknown_fields(doc)
-    sysid = f.get("vehicle", "sysid", "int", 0)
+    sysid = f.get("vehicle", "sysid", "int", None)
     if sysid is not None and not 1 <= sysid <= 254:
         f.problems.append(f"vehicle.sysid: {sysid} outside 1..254")
     role = f.enum("vehicle", "role", Role, Role.FOLLOWER)
@@ -202,7 +229,7 @@ def validate(doc: dict, source: str = "", base: Path = Path(".")) -> AutopilotCo
     endpoints = f.get("mavlink", "endpoints", "list", [])
     key_file = f.get("mavlink", "signing_key_file", "str", "", required=False)
     zen = f.get("zenoh", "endpoint", "str", "")
-    f.problems += _endpoint_problems(endpoints or [], zen)
+    f.problems += _endpoint_problems(endpoints or [], zen, path_of(key_file))
     rate = f.get("loop", "rate_hz", "num", 50.0)
     f.in_range("loop.rate_hz", rate, 1.0, 1000.0, "Hz")
     scale = f.get("loop", "time_scale", "num", 1.0, required=False)
@@ -220,14 +247,10 @@ def validate(doc: dict, source: str = "", base: Path = Path(".")) -> AutopilotCo
     f.in_range("geodesy.origin_lat_deg", lat, -89, 89)
     f.in_range("geodesy.origin_lon_deg", lon, -180, 180)
     wps = _waypoints(doc, f.problems)
-    params = doc.get("params", {})
+    params = doc.get("params", {}) if isinstance(doc.get("params", {}), dict) else {}
     f.problems += _param_problems(params)
     if f.problems:
         raise ConfigError(f.problems)
-
-    def path_of(s):
-        return None if not s else (Path(s) if Path(s).is_absolute() else base / s)
-
     pf = path_of(param_file)
     mf = path_of(mission_file) or (pf.with_name(f"mission-{sysid}.json") if pf is not None else None)
     return AutopilotConfig(

@@ -163,6 +163,8 @@ def decode(spec: ParamSpec, param_value: float, param_type: int, encoding: Param
         return int(param_value)
     if param_type != MAV_PARAM_TYPE_REAL32:
         raise ParamError(f"{spec.name}: expected MAV_PARAM_TYPE_REAL32, got {param_type}")
+    if not math.isfinite(param_value):  # inf (unlimited) is for a vessel file, never a radio link
+        raise ParamError(f"{spec.name}: {param_value} is not finite")
     return float(param_value)
 
 

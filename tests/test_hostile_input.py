@@ -225,3 +225,67 @@ def test_a_corrupt_file_that_cannot_be_moved_aside_is_never_overwritten(tmp_path
     with pytest.raises(ParamStorageError):
         store.set("FORM_DIST_M", 6.0)
     assert path.read_text() == "{not json"
+
+
+# --- validation -------------------------------------------------------------------------
+GOOD_VESSEL = """[vehicle]
+sysid = 2
+role = "follower"
+[mavlink]
+endpoints = ["udpout:127.0.0.1:14550", "udpin:127.0.0.1:14602"]
+[zenoh]
+endpoint = "tcp/127.0.0.1:7447"
+[loop]
+rate_hz = 50.0
+pacing = "realtime"
+[paths]
+log_dir = "logs"
+[geodesy]
+origin_lat_deg = 59.437
+origin_lon_deg = 10.479
+"""
+VEHICLE_TABLE = '[vehicle]\nsysid = 2\nrole = "follower"\n'
+
+
+@pytest.mark.parametrize("text, field", [
+    ("vehicle = 5\n" + GOOD_VESSEL.replace(VEHICLE_TABLE, ""), "vehicle: expected a table"),
+    ("params = 3\n" + GOOD_VESSEL, "params: expected a table"),
+    ("leader = \"x\"\n" + GOOD_VESSEL, "leader: expected a table"),
+    (GOOD_VESSEL.replace("udpout:127.0.0.1:14550", "udpout:127.0.0.1:99999"), "'udpout:127.0.0.1:99999'"),
+    (GOOD_VESSEL.replace("udpin:127.0.0.1:14602", "udpin:127.0.0.1:abc"), "'udpin:127.0.0.1:abc'"),
+    (GOOD_VESSEL.replace("tcp/127.0.0.1:7447", "tcp/127.0.0.1:70000"), "zenoh.endpoint"),
+    (GOOD_VESSEL.replace("[zenoh]", 'signing_key_file = "no-such.key"\n[zenoh]'), "mavlink.signing_key_file"),
+    (GOOD_VESSEL.encode() + b"# caf\xe9 in Latin-1\n", "not UTF-8"),
+])
+def test_check_config_names_each_bad_field_on_one_line_and_exits_2(tmp_path, text, field):
+    import subprocess
+
+    from conftest import cli
+
+    cfg = tmp_path / "v.toml"
+    (cfg.write_bytes if isinstance(text, bytes) else cfg.write_text)(text)
+    p = subprocess.run([cli("usv-autopilot"), "--config", str(cfg), "--check-config"], capture_output=True,
+                       text=True, timeout=60)
+    lines = p.stderr.strip().splitlines()
+    assert p.returncode == 2 and len(lines) == 1 and field in lines[0], p.stderr
+    assert lines[0].startswith("usv-autopilot: config error:") and "Traceback" not in p.stderr
+
+
+def test_the_good_vessel_file_passes(tmp_path):
+    from autopilot.config import load
+
+    (tmp_path / "v.toml").write_text(GOOD_VESSEL)
+    assert load(tmp_path / "v.toml").endpoints[1] == "udpin:127.0.0.1:14602"
+
+
+def test_an_infinite_limit_over_mavlink_is_refused(tmp_path):
+    from autopilot.mavlink_params import ParamProtocol
+
+    store = ParamStore(None)
+    sent, texts, counters = [], [], Counter()
+    proto = ParamProtocol(store, mav.MAVLink(None, 7, 1), sent.append, lambda t, s=6: texts.append(t), counters,
+                          ParamEncoding.C_CAST)
+    for bad in (math.inf, -math.inf):
+        proto._param_set("TAU_U_MAX_N", bad, mav.MAV_PARAM_TYPE_REAL32)
+    assert store.get("TAU_U_MAX_N") == 2e5 and counters["rejected_param"] == 2
+    assert [m.param_value for m in sent] == [2e5, 2e5] and all("not finite" in t for t in texts), texts
