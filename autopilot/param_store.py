@@ -11,8 +11,8 @@ One table (``autopilot.control.params.PARAM_TABLE`` plus the vehicle rows of
 - A parameter file that cannot be parsed at start is never overwritten: it is renamed to
   ``<name>.corrupt-<UTC time>`` (kept for the operator) and the defaults are used, with a
   ``load_errors`` line saying where it went (logged as an error; pre-arm refuses "param file
-  unreadable"). If it cannot be moved aside, nothing is stored (every PARAM_SET refused) rather
-  than overwrite it.
+  unreadable"). If it cannot be moved aside, or cannot be read at all (permissions, I/O error),
+  nothing is stored (every PARAM_SET refused) rather than overwrite it.
 - MAVLink carries every value in a float32 ``param_value``. Integer and enum rows are
   ``MAV_PARAM_TYPE_INT32``: with ``C_CAST`` encoding (ArduPilot / MAVProxy) the float holds the
   integer's value; with ``BYTEWISE`` (PX4 / MAVSDK) it holds the integer's bytes. The vehicle
@@ -211,7 +211,12 @@ class ParamStore:
             stored = json.loads(self.path.read_text())
             if not isinstance(stored, dict):
                 raise ValueError("not a JSON object")
-        except (OSError, ValueError) as exc:  # ValueError: bad JSON, not UTF-8, not an object
+        except OSError as exc:  # there but not readable (permissions, I/O error): leave it alone
+            self._no_store_reason = f"{self.path.name} could not be read"
+            self.load_errors.append(f"{self.path}: unreadable ({exc}); using defaults; parameter changes will "
+                                    "not be stored")
+            return
+        except ValueError as exc:  # bad JSON, not UTF-8, not an object: corrupt, kept aside
             self.load_errors.append(f"{self.path}: unreadable ({exc}); using defaults; {self._move_aside()}")
             return
         for name, v in stored.items():

@@ -289,3 +289,15 @@ def test_an_infinite_limit_over_mavlink_is_refused(tmp_path):
         proto._param_set("TAU_U_MAX_N", bad, mav.MAV_PARAM_TYPE_REAL32)
     assert store.get("TAU_U_MAX_N") == 2e5 and counters["rejected_param"] == 2
     assert [m.param_value for m in sent] == [2e5, 2e5] and all("not finite" in t for t in texts), texts
+
+
+def test_a_parameter_file_that_cannot_be_read_is_left_alone_and_never_overwritten(tmp_path):
+    from autopilot.param_store import ParamStorageError
+
+    path = tmp_path / "params.json"
+    path.mkdir()  # unreadable as a file, even for root
+    store = ParamStore(path)
+    assert "unreadable" in store.load_errors[0] and "will not be stored" in store.load_errors[0]
+    with pytest.raises(ParamStorageError):
+        store.set("FORM_DIST_M", 6.0)
+    assert path.is_dir() and not list(tmp_path.glob("*.corrupt-*"))
