@@ -5,7 +5,9 @@
     usv-autopilot --config VESSEL.toml --check-config      validate, print, exit 0 (ok) or 2
     usv-autopilot --version
 
-Exit codes: 0 clean stop (SIGINT/SIGTERM: MCAP closed), 2 bad configuration (one line per field).
+Exit codes: 0 clean stop (SIGINT/SIGTERM: MCAP closed), 2 bad configuration (one line per field),
+1 a valid configuration the machine refuses at start (log dir not creatable, MAVLink port in use;
+one line).
 """
 
 from __future__ import annotations
@@ -59,7 +61,11 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     from autopilot.process import AutopilotProcess
 
-    proc = AutopilotProcess(cfg)
+    try:
+        proc = AutopilotProcess(cfg)
+    except OSError as exc:  # the log dir or a MAVLink port the machine refuses: say so, nothing left running
+        print(f"usv-autopilot: cannot start: {exc}", file=sys.stderr)
+        return 1
 
     def on_signal(signum, frame):
         proc.request_stop()

@@ -87,6 +87,7 @@ class AutopilotProcess:
         self.ctrl = FormationController(self.store.controller_params())
         self.nav = Navigator.from_params(self.store.controller_params())  # None: NAV_ENABLE = 0
         self.counters: Counter = Counter()
+        self.rec = open_recorder(cfg, self.store)  # first: a bad log dir fails before any socket or zenoh session
         self.link = MavlinkLink(cfg.sysid, cfg.endpoints, self.counters, cfg.signing_key_file)
         self.vehicle = MavlinkVehicle(cfg.sysid, self.store, self.link.send, on_param_change=self._on_param_change,
                                       counters=self.counters)
@@ -98,7 +99,6 @@ class AutopilotProcess:
         self.ready = Readiness(cfg, self.store, self.vehicle, self.role, self.own_input, self.leader_input,
                                self._clock, self._now)
         self.zenoh = ZenohLink(cfg.sysid, cfg.zenoh_endpoint, self.role.liveliness, self.own_input.on_payload)
-        self.rec = open_recorder(cfg, self.store)
         self.seq, self.epoch = 0, new_epoch()  # commands: order within this start's epoch
         self.t_start = time.monotonic()
         self.pacer = (LockstepPacer(self.own_input, self._keep_gcs_fed) if self.lockstep

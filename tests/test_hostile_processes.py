@@ -240,3 +240,28 @@ def test_a_parameter_the_disk_refuses_leaves_the_gcs_link_alive(tmp_path):
         gcs.close()
     assert rc == 0, err[-2000:]
     assert "Traceback" not in err and "FORM_DIST_M: not stored" in err
+
+
+def test_a_start_the_machine_refuses_is_one_line_and_an_exit_not_a_hang(tmp_path):
+    """A log dir that cannot be created (under a plain file), and a MAVLink port already taken:
+    exit 1 with one line, promptly (it used to traceback after zenoh was open, and hang)."""
+    import socket
+
+    (tmp_path / "plain").write_text("")
+    taken = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    taken.bind(("127.0.0.1", 0))
+    cases = {"log dir": ([f"udpout:127.0.0.1:{free_port()}"], tmp_path / "plain" / "logs"),
+             "port": ([f"udpin:127.0.0.1:{taken.getsockname()[1]}"], tmp_path / "logs")}
+    try:
+        for what, (endpoints, log_dir) in cases.items():
+            cfg = write_vessel_config(tmp_path / "v.toml", 7, "follower", endpoints, free_port(), "realtime",
+                                      log_dir, {})
+            cfg.write_text(cfg.read_text().replace(f"{log_dir}/params-7.json", f"{tmp_path}/params-7.json"))
+            t0 = time.monotonic()
+            p = subprocess.run([cli("usv-autopilot"), "--config", str(cfg)], capture_output=True, text=True,
+                               timeout=30)
+            lines = [x for x in p.stderr.splitlines() if " INFO " not in x]
+            assert p.returncode == 1 and len(lines) == 1 and "cannot start" in lines[0], (what, p.stderr[-2000:])
+            assert time.monotonic() - t0 < 15, what
+    finally:
+        taken.close()
