@@ -12,6 +12,8 @@ from __future__ import annotations
 import logging
 from typing import Callable
 
+from pymavlink.dialects.v20 import common as mav
+
 from autopilot.battery import make_battery
 from autopilot.config import AutopilotConfig, Pacing, Role
 from autopilot.geodesy import GeoOrigin
@@ -66,6 +68,10 @@ class Readiness:
 
     def _leader_fresh(self) -> bool:
         return self._leader.snapshot(self._now())[0] is not None
+
+    def recording_failed(self, why: str) -> None:
+        """The MCAP recorder stopped (disk full or read-only): control goes on, the GCS is told."""
+        self.vehicle.statustext(f"recording stopped: {why}"[:50], mav.MAV_SEVERITY_ERROR)
 
     def on_param_change(self, name: str) -> None:
         if name == "BATT_MONITOR":

@@ -4,6 +4,12 @@ log_time = wall clock, publish_time = sim time (both ns). Chunks are closed and 
 flushed at least every ``flush_interval_s`` of wall time, so a ``kill -9`` loses at most that
 much; ``close()`` writes the summary and index (SIGINT/SIGTERM paths must call it).
 
+Recording never stops control (DESIGN.md): an OSError from the disk (full, read-only, gone)
+in ``write``, ``add_metadata`` or ``close`` is not raised; the recorder stops recording for the
+rest of the run, keeps the reason in ``failed``, reports it once through ``on_fail`` (the
+vehicle's STATUSTEXT) and ``closed`` turns True (SYS_STATUS: LOGGING unhealthy). What was
+flushed before stays readable (gcs_tools/mcap_files.py reads a file without its index).
+
 A new file per process start: an existing file is never truncated. ``path`` names the first
 start's file; when it exists (the process restarted, or was killed and started again) the
 recorder writes ``<stem>-r<N>.mcap`` with the first free N = 1, 2, ... instead, created
@@ -13,12 +19,16 @@ per vessel, in start order).
 
 from __future__ import annotations
 
+import logging
 import time
 from pathlib import Path
+from typing import Callable
 
 from mcap.writer import CompressionType, Writer
 
 from autopilot.msgs import file_descriptor_set
+
+log = logging.getLogger("usv-recorder")
 
 
 def _create_new(path: Path):
@@ -45,6 +55,8 @@ class McapRecorder:
         self._last_flush = time.monotonic()
         self.messages = 0
         self.closed = False
+        self.failed = ""  # why recording stopped early (an OSError), "" while it works
+        self.on_fail: Callable[[str], None] | None = None
 
     def _channel(self, topic: str, msg) -> int:
         ch = self._channels.get(topic)
@@ -59,9 +71,25 @@ class McapRecorder:
         self._channels[topic] = ch
         return ch
 
+    def _fail(self, exc: OSError) -> None:
+        self.closed, self.failed = True, f"{exc.strerror or exc}"
+        log.error("%s: recording stopped (%s); control goes on without it", self.path, self.failed)
+        try:
+            self._file.close()  # what was flushed stays readable, without an index
+        except OSError:
+            pass
+        if self.on_fail is not None:
+            self.on_fail(self.failed)
+
     def write(self, topic: str, msg, sim_time_ns: int, wall_time_ns: int | None = None) -> None:
         if self.closed:
             return
+        try:
+            self._write(topic, msg, sim_time_ns, wall_time_ns)
+        except OSError as exc:
+            self._fail(exc)
+
+    def _write(self, topic: str, msg, sim_time_ns: int, wall_time_ns: int | None) -> None:
         ch = self._channel(topic, msg)
         seq = self._seq.get(ch, 0)
         self._seq[ch] = seq + 1
@@ -79,11 +107,19 @@ class McapRecorder:
             self._last_flush = now
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
-        self._writer.add_metadata(name, {k: str(v) for k, v in data.items()})
+        if self.closed:
+            return
+        try:
+            self._writer.add_metadata(name, {k: str(v) for k, v in data.items()})
+        except OSError as exc:
+            self._fail(exc)
 
     def close(self) -> None:
         if self.closed:
             return
+        try:
+            self._writer.finish()
+            self._file.close()
+        except OSError as exc:
+            self._fail(exc)
         self.closed = True
-        self._writer.finish()
-        self._file.close()

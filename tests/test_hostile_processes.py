@@ -265,3 +265,72 @@ def test_a_start_the_machine_refuses_is_one_line_and_an_exit_not_a_hang(tmp_path
             assert time.monotonic() - t0 < 15, what
     finally:
         taken.close()
+
+
+def _mount_small_tmpfs(path, size: str) -> bool:
+    path.mkdir()
+    p = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(path)], capture_output=True,
+                       text=True)
+    return p.returncode == 0
+
+
+def test_a_full_log_disk_degrades_the_log_not_control(tmp_path):
+    """The follower's log dir is a 64 KiB tmpfs: when it fills, recording stops with an ERROR
+    STATUSTEXT and SYS_STATUS LOGGING unhealthy, while the commands, heartbeats and SIGINT go on
+    (every tick used to fail: zero command; and SIGINT hung in close)."""
+    import pytest
+    from pymavlink.dialects.v20 import common as mav
+
+    disk = tmp_path / "disk"
+    if not _mount_small_tmpfs(disk, "64k"):
+        pytest.skip("mounting a tmpfs is not permitted here (needs root / CAP_SYS_ADMIN)")
+    zport, gcs_port, peer = free_port(), free_port(), free_port()
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255, dialect="common")
+    lead = write_vessel_config(tmp_path / "v1.toml", 1, "virtual-leader", [f"udpout:127.0.0.1:{peer}"], zport,
+                               "realtime", logs, {})
+    foll = write_vessel_config(tmp_path / "v2.toml", 2, "follower",
+                               [f"udpout:127.0.0.1:{gcs_port}", f"udpin:127.0.0.1:{peer}"], zport, "realtime", disk,
+                               {"FORM_DIST_M": 5.0, "FORM_ANG_DEG": 90.0})
+    foll.write_text(foll.read_text().replace(f"{disk}/params-2.json", f"{logs}/params-2.json"))
+    plant = start_plant(zport, "--scenario", "paper-line", "--mcap", str(logs / "plant.mcap"))
+    aps = []
+    try:
+        aps = [start_autopilot(lead), start_autopilot(foll)]
+
+        def recv(cond, timeout_s):
+            end = time.monotonic() + timeout_s
+            while time.monotonic() < end:
+                m = gcs.recv_match(blocking=True, timeout=0.2)
+                if m is not None and m.get_srcSystem() == 2 and cond(m):
+                    return m
+            return None
+
+        said = recv(lambda m: m.get_type() == "STATUSTEXT" and m.text.startswith("recording stopped"), 30)
+        assert said is not None and said.severity == mav.MAV_SEVERITY_ERROR
+        full_ns = time.time_ns()
+        hb = [recv(lambda m: m.get_type() == "HEARTBEAT", 2.0) for _ in range(3)]
+        assert all(h is not None and h.system_status == mav.MAV_STATE_ACTIVE for h in hb), "flying, armed"
+        st = recv(lambda m: m.get_type() == "SYS_STATUS", 3.0)
+        assert st is not None and not st.onboard_control_sensors_health & mav.MAV_SYS_STATUS_LOGGING
+        assert st.onboard_control_sensors_health & mav.MAV_SYS_STATUS_SENSOR_GPS, "the rest is healthy"
+        t0 = time.monotonic()
+        rc, err = stop(aps[1], signal.SIGINT, timeout_s=10)
+        assert rc == 0 and time.monotonic() - t0 < 5, err[-2000:]
+        assert "failed; commanding zero" not in err, "no tick failed"
+    finally:
+        for p in [*aps, plant]:
+            try:
+                stop(p, signal.SIGINT)
+            except subprocess.TimeoutExpired:
+                pass  # (stop() killed it) the tmpfs must be unmounted whatever happened
+        gcs.close()
+        subprocess.run(["umount", str(disk)], check=False)
+    from autopilot.msgs import ActuatorCommand
+    from gcs_tools.mcap_files import McapLog
+
+    applied = [(m.log_time, ActuatorCommand.FromString(m.data).mode)
+               for _, _, m in McapLog(logs / "plant.mcap").messages({"usv/2/cmd_applied"})]
+    after = [mode for t, mode in applied if full_ns < t < full_ns + 2_000_000_000]
+    assert len(after) > 100 and CommandMode.COMMAND_MODE_STOP not in after, "commands went on after the disk filled"
