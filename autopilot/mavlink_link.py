@@ -22,6 +22,7 @@ os.environ.setdefault("MAVLINK20", "1")  # pymavlink picks the wire protocol fro
 import hashlib
 import logging
 import threading
+import types
 from collections import Counter
 from pathlib import Path
 from typing import Callable
@@ -36,6 +37,30 @@ UNSIGNED_REFUSED = {mav.MAVLINK_MSG_ID_PARAM_SET, mav.MAVLINK_MSG_ID_COMMAND_LON
                     mav.MAVLINK_MSG_ID_SETUP_SIGNING, mav.MAVLINK_MSG_ID_SET_MODE, mav.MAVLINK_MSG_ID_MISSION_COUNT,
                     mav.MAVLINK_MSG_ID_MISSION_ITEM, mav.MAVLINK_MSG_ID_MISSION_ITEM_INT,
                     mav.MAVLINK_MSG_ID_MISSION_CLEAR_ALL, mav.MAVLINK_MSG_ID_MISSION_SET_CURRENT}
+
+
+def check_signature_first(mav_obj, msgbuf: bytearray, src_system: int, src_component: int) -> bool:
+    """MAVLink 2 signature check in the spec's order, replacing pymavlink's ``check_signature``,
+    which stores the frame's timestamp for its stream *before* checking the signature (so one
+    wrong-key frame with a far-future timestamp blocked every later good frame of that stream) and
+    logs every bad frame at INFO. Here the signature comes first; only an authentic frame moves
+    its (link id, system, component) stream's timestamp; a replay (timestamp not newer) and a new
+    stream more than a minute behind are refused; nothing is logged (pymavlink counts them)."""
+    signing = mav_obj.signing
+    h = hashlib.new("sha256")
+    h.update(signing.secret_key)
+    h.update(msgbuf[:-6])
+    if h.digest()[:6] != bytes(msgbuf[-6:]):
+        return False
+    tlow, thigh = mav_obj.mav_sign_unpacker.unpack(msgbuf[-12:-6])
+    timestamp = tlow + (thigh << 32)  # 10 us units since 2015
+    stream = (msgbuf[-13], src_system, src_component)
+    last = signing.stream_timestamps.get(stream)
+    if (last is not None and timestamp <= last) or (last is None and timestamp + 6000 * 1000 < signing.timestamp):
+        return False
+    signing.stream_timestamps[stream] = timestamp
+    signing.timestamp = max(signing.timestamp, timestamp)
+    return True
 
 
 def load_signing_key(path) -> bytes:
@@ -68,6 +93,7 @@ class MavlinkLink:
             key = load_signing_key(signing_key_file)  # never logged
             for c in self.conns:
                 c.setup_signing(key, sign_outgoing=True, allow_unsigned_callback=self._allow_unsigned)
+                c.mav.check_signature = types.MethodType(check_signature_first, c.mav)
             log.info("MAVLink 2 signing on (key from %s)", signing_key_file)
 
     def start(self, on_message: Callable[[object], None]) -> None:

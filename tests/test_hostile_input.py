@@ -301,3 +301,40 @@ def test_a_parameter_file_that_cannot_be_read_is_left_alone_and_never_overwritte
     with pytest.raises(ParamStorageError):
         store.set("FORM_DIST_M", 6.0)
     assert path.is_dir() and not list(tmp_path.glob("*.corrupt-*"))
+
+
+# --- signing ----------------------------------------------------------------------------
+def _signer(key, timestamp, sysid=255, compid=190):
+    m = mav.MAVLink(None, sysid, compid)
+    m.signing.secret_key, m.signing.sign_outgoing, m.signing.link_id, m.signing.timestamp = key, True, 0, timestamp
+    return m
+
+
+def test_a_wrong_key_frame_from_the_future_does_not_block_the_true_gcs(caplog):
+    import hashlib
+    import logging
+    import types
+
+    from autopilot.mavlink_link import check_signature_first
+
+    key, wrong = hashlib.sha256(b"right").digest(), hashlib.sha256(b"wrong").digest()
+    t0 = 50_000_000_000_000  # 10 us units since 2015: late 2030
+    vehicle = mav.MAVLink(None, 7, 1)
+    vehicle.signing.secret_key, vehicle.signing.timestamp = key, t0
+    vehicle.signing.allow_unsigned_callback = lambda m, msg_id: msg_id != mav.MAVLINK_MSG_ID_PARAM_SET
+    vehicle.check_signature = types.MethodType(check_signature_first, vehicle)
+    gcs, attacker = _signer(key, t0 + 100), _signer(wrong, t0 + 10**12)  # the attacker: ~4 months ahead
+
+    def param_set(signer, value):
+        return bytearray(signer.param_set_encode(7, 1, b"FORM_DIST_M", value, mav.MAV_PARAM_TYPE_REAL32).pack(signer))
+
+    with caplog.at_level(logging.INFO):
+        for k in range(3):
+            with pytest.raises(mav.MAVError, match="Invalid signature"):
+                vehicle.decode(param_set(attacker, 99.0 + k))
+        good = param_set(gcs, 6.0)
+        assert vehicle.decode(bytearray(good)).param_value == 6.0, "the true GCS still gets through"
+        with pytest.raises(mav.MAVError):
+            vehicle.decode(bytearray(good))  # and a replay of its frame does not
+        assert vehicle.decode(param_set(gcs, 7.0)).param_value == 7.0
+    assert not [r for r in caplog.records if r.name.startswith("pymavlink")], "no log line per bad frame"
