@@ -73,12 +73,25 @@ class LeaderInput:
     def handle(self, msg) -> None:
         with self.lock:
             if self._lockstep:
+                if self._from_the_future(msg):
+                    return
                 if msg.get_type() != "SYSTEM_TIME":
                     self._pending.append(msg)
                 self._watermark_ns = max(self._watermark_ns, msg.time_boot_ms * 1_000_000)
                 self._cv.notify_all()
             elif msg.get_type() != "SYSTEM_TIME":  # real time: sent LEAD_LATENCY_S before it arrived
                 self._feed(msg, self._clock() - self._store.get("LEAD_LATENCY_S"))
+
+    def _from_the_future(self, msg) -> bool:
+        """Lockstep: the leader is never more than a tick ahead of this loop (the plant steps only
+        when both answered), so a stamp more than FS_LEAD_TMO_S ahead of this loop's last tick is
+        forged; it would stay pending for ever and stop the wait for the true leader's watermark.
+        Dropped, counted. (Before the first tick there is no reference: taken.)"""
+        if self._prev_ns is None or msg.time_boot_ms * 1_000_000 - self._prev_ns <= self._store.get("FS_LEAD_TMO_S") * 1e9:
+            return False
+        self._counters["rejected_input"] += 1
+        self._counters["leader_future_stamp"] += 1
+        return True
 
     def _feed(self, msg, rx_s: float) -> None:
         if msg.get_type() == "GLOBAL_POSITION_INT":

@@ -338,3 +338,27 @@ def test_a_wrong_key_frame_from_the_future_does_not_block_the_true_gcs(caplog):
             vehicle.decode(bytearray(good))  # and a replay of its frame does not
         assert vehicle.decode(param_set(gcs, 7.0)).param_value == 7.0
     assert not [r for r in caplog.records if r.name.startswith("pymavlink")], "no log line per bad frame"
+
+
+def test_lockstep_leader_messages_stamped_far_ahead_are_dropped_not_kept_for_ever(tmp_path):
+    import threading
+
+    store = ParamStore(None)
+    counters = Counter()
+    leader = LeaderInput(store, ORIGIN, True, lambda: 0.0, counters)
+    stop = threading.Event()
+    leader.advance_to(1_000_000_000, stop)  # the first tick, at sim time 1 s
+
+    def gpi(t_ms, x):
+        lat, lon, vx, vy, hdg = _gpi_fields(x, 2.0, math.pi / 2, 2.0)
+        m = ENC.global_position_int_encode(t_ms, lat, lon, 0, 0, vx, vy, 0, hdg)
+        return mav.MAVLink(None).parse_buffer(m.pack(ENC))[0]
+
+    leader.handle(gpi(1000, 0.0))  # the true leader, stamped at this tick
+    for k in range(1000):  # forged: stamped 49 days ahead
+        leader.handle(gpi(2**32 - 1 - k, 10_000.0))
+    assert len(leader._pending) == 1 and counters["leader_future_stamp"] == 1000
+    assert leader._watermark_ns == 1_000_000_000, "the lockstep wait still waits for the true leader"
+    leader.advance_to(1_020_000_000, stop)
+    est, _ = leader.snapshot(1.02)
+    assert est is not None and abs(est.x_m) < 0.1
