@@ -6,7 +6,8 @@
     usv-autopilot --version
 
 Exit codes: 0 clean stop (SIGINT/SIGTERM: MCAP closed), 2 bad configuration (one line per field)
-or another user's mistake (missing file, busy port: one line, no traceback).
+or another user's mistake (missing file, busy port: one line, no traceback), 1 a valid
+configuration the machine refuses at start (log dir not creatable, MAVLink port in use; one line).
 """
 
 from __future__ import annotations
@@ -71,7 +72,11 @@ def _main(argv: list[str] | None) -> int:
         return 0
     from autopilot.process import AutopilotProcess
 
-    proc = AutopilotProcess(cfg)
+    try:
+        proc = AutopilotProcess(cfg)
+    except OSError as exc:  # the log dir or a MAVLink port the machine refuses: say so, nothing left running
+        print(f"usv-autopilot: cannot start: {exc}", file=sys.stderr)
+        return 1
 
     def on_signal(signum, frame):
         proc.request_stop()

@@ -5,7 +5,14 @@ One table (``autopilot.control.params.PARAM_TABLE`` plus the vehicle rows of
 
 - ``set(name, value)`` validates (range, NaN, type) and raises ``ParamError`` naming the
   parameter; an accepted value is written to disk atomically (temp file + fsync + rename), so it
-  survives a restart and a crash never leaves a half-written file.
+  survives a restart and a crash never leaves a half-written file. When it cannot be written
+  (disk full, read-only, the directory gone: any OSError) the change is not applied either and
+  ``ParamStorageError`` (a ParamError) says so: a value the GCS sees is always one a restart keeps.
+- A parameter file that cannot be parsed at start is never overwritten: it is renamed to
+  ``<name>.corrupt-<UTC time>`` (kept for the operator) and the defaults are used, with a
+  ``load_errors`` line saying where it went (logged as an error; pre-arm refuses "param file
+  unreadable"). If it cannot be moved aside, or cannot be read at all (permissions, I/O error),
+  nothing is stored (every PARAM_SET refused) rather than overwrite it.
 - MAVLink carries every value in a float32 ``param_value``. Integer and enum rows are
   ``MAV_PARAM_TYPE_INT32``: with ``C_CAST`` encoding (ArduPilot / MAVProxy) the float holds the
   integer's value; with ``BYTEWISE`` (PX4 / MAVSDK) it holds the integer's bytes. The vehicle
@@ -21,6 +28,7 @@ import math
 import os
 import struct
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
@@ -99,6 +107,11 @@ VEHICLE_PARAM_TABLE: tuple[ParamSpec, ...] = (
     _f("BATT_HOTEL_KW", 5.0, "kW", 0.0, 1000.0, "SITL battery: constant load of the electronics and pumps"),
     _f("BATT_PROP_EFF", 0.6, "", 0.05, 1.0, "SITL battery: propulsion efficiency, shaft power / electrical power"),
     _f("BATT_LOW_PCT", 20.0, "%", 0.0, 100.0, "battery below this: low (warning, arming refused)"),
+    # the plausibility gate on leader fixes (leader_gate.py); appended, so no index moves
+    _f("FOLL_JUMP_M", 20.0, "m", 0.5, 1e5,
+       "leader fix farther than this (+ FOLL_ACC_MAX_MSS dt^2/2) from its prediction: rejected"),
+    _f("FOLL_SPD_MAX_MS", 15.0, "m/s", 0.5, 100.0, "leader fix reporting a ground speed above this: rejected"),
+    _f("FOLL_ACC_MAX_MSS", 5.0, "m/s/s", 0.1, 100.0, "leader fix implying a larger acceleration: rejected"),
 )
 
 ALL_PARAMS: tuple[ParamSpec, ...] = PARAM_TABLE + VEHICLE_PARAM_TABLE
@@ -150,6 +163,8 @@ def decode(spec: ParamSpec, param_value: float, param_type: int, encoding: Param
         return int(param_value)
     if param_type != MAV_PARAM_TYPE_REAL32:
         raise ParamError(f"{spec.name}: expected MAV_PARAM_TYPE_REAL32, got {param_type}")
+    if not math.isfinite(param_value):  # inf (unlimited) is for a vessel file, never a radio link
+        raise ParamError(f"{spec.name}: {param_value} is not finite")
     return float(param_value)
 
 
@@ -158,6 +173,10 @@ def _round32(spec: ParamSpec, value: Any) -> Any:
     if _is_int(spec) or not math.isfinite(value):
         return value
     return struct.unpack("<f", struct.pack("<f", value))[0]
+
+
+class ParamStorageError(ParamError):
+    """A valid value that could not be stored (so it was not applied)."""
 
 
 class ParamStore:
@@ -169,6 +188,7 @@ class ParamStore:
         for name, v in PRACTICAL_DEFAULTS.items():
             self.values[name] = self.spec(name).coerce(v)
         self.load_errors: list[str] = []
+        self._no_store_reason = ""  # set when a corrupt file could not be moved aside: never overwrite it
         for name, v in (overrides or {}).items():
             self.values[name.upper()] = self.spec(name).coerce(v)
         if self.path and self.path.exists():
@@ -191,8 +211,13 @@ class ParamStore:
             stored = json.loads(self.path.read_text())
             if not isinstance(stored, dict):
                 raise ValueError("not a JSON object")
-        except (OSError, ValueError) as exc:
-            self.load_errors.append(f"{self.path}: unreadable ({exc}); using defaults")
+        except OSError as exc:  # there but not readable (permissions, I/O error): leave it alone
+            self._no_store_reason = f"{self.path.name} could not be read"
+            self.load_errors.append(f"{self.path}: unreadable ({exc}); using defaults; parameter changes will "
+                                    "not be stored")
+            return
+        except ValueError as exc:  # bad JSON, not UTF-8, not an object: corrupt, kept aside
+            self.load_errors.append(f"{self.path}: unreadable ({exc}); using defaults; {self._move_aside()}")
             return
         for name, v in stored.items():
             if isinstance(v, str) and v in ("inf", "-inf"):
@@ -201,6 +226,19 @@ class ParamStore:
                 self.values[self.spec(name).name] = self.spec(name).coerce(v)
             except ParamError as exc:
                 self.load_errors.append(f"{self.path}: {exc}; kept {self.values.get(name.upper())!r}")
+
+    def _move_aside(self) -> str:
+        stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
+        aside = self.path.with_name(f"{self.path.name}.corrupt-{stamp}")
+        n = 1
+        while aside.exists():
+            aside, n = self.path.with_name(f"{self.path.name}.corrupt-{stamp}-{n}"), n + 1
+        try:
+            os.rename(self.path, aside)
+        except OSError as exc:
+            self._no_store_reason = f"corrupt {self.path.name} could not be moved aside"
+            return f"could not move it aside ({exc}): parameter changes will not be stored"
+        return f"kept as {aside.name}"
 
     def get(self, name: str) -> Any:
         return self.values[self.spec(name).name]
@@ -214,8 +252,11 @@ class ParamStore:
         candidate = dict(self.values)
         candidate[spec.name] = v
         self._validate_whole(candidate)
+        try:
+            self._save(candidate)
+        except OSError as exc:
+            raise ParamStorageError(f"{spec.name}: not stored ({exc.strerror or exc})") from exc
         self.values = candidate
-        self._save()
         return v
 
     def _validate_whole(self, values: dict[str, Any]) -> None:
@@ -227,11 +268,13 @@ class ParamStore:
     def controller_params(self) -> ControllerParams:
         return ControllerParams(**{p.key: self.values[p.name] for p in PARAM_TABLE})
 
-    def _save(self) -> None:
+    def _save(self, values: dict[str, Any]) -> None:
         if self.path is None:
             return
+        if self._no_store_reason:
+            raise OSError(self._no_store_reason)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        plain = {k: (int(v) if isinstance(v, enum.IntEnum) else v) for k, v in self.values.items()}
+        plain = {k: (int(v) if isinstance(v, enum.IntEnum) else v) for k, v in values.items()}
         text = json.dumps({k: (str(v) if isinstance(v, float) and not math.isfinite(v) else v)
                            for k, v in plain.items()}, indent=1, sort_keys=True)
         fd, tmp = tempfile.mkstemp(prefix=self.path.name + ".", dir=self.path.parent)

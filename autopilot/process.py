@@ -10,7 +10,9 @@ Writes:
   zenoh liveliness usv/<sysid>/alive/autopilot (or .../virtual-leader for the relay)
   MAVLink HEARTBEAT, SYS_STATUS, GLOBAL_POSITION_INT, GPS_RAW_INT, ATTITUDE, VFR_HUD, BATTERY_STATUS,
          EXTENDED_SYS_STATE, HOME_POSITION, NAMED_VALUE_FLOAT, MISSION_CURRENT (leader)
-  MCAP   <log_dir>/autopilot-<sysid>.mcap: one message per loop per channel
+  MCAP   <log_dir>/autopilot-<sysid>.mcap: one message per loop per channel (a new file per start:
+         autopilot-<sysid>-r<N>.mcap after a restart, recorder.py); parameters in its metadata at
+         start and, final, with the counters at close
 
 Parts: the role (roles/: what to track, in which mode), the pacer (pacing.py: real time or
 lockstep), the MAVLink link (mavlink_link.py) and the zenoh link (zenoh_link.py), the controller
@@ -51,11 +53,27 @@ from autopilot.pacing import LockstepPacer, RealtimePacer, Tick
 from autopilot.param_store import ParamStore
 from autopilot.readiness import Readiness, make_mission
 from autopilot.recorder import McapRecorder
-from autopilot.records import command_message, status_message, stop_message, target_message
+from autopilot.records import command_message, new_epoch, status_message, stop_message, target_message
 from autopilot.roles import make_role
 from autopilot.zenoh_link import ZenohLink
 
 log = logging.getLogger("usv-autopilot")
+
+
+def params_metadata(store: ParamStore) -> dict:
+    return {k: (int(v) if isinstance(v, bool) else v) for k, v in store.values.items()}
+
+
+def open_recorder(cfg: AutopilotConfig, store: ParamStore) -> McapRecorder:
+    """A new MCAP for this start (never an old one truncated: recorder.py), with the config and
+    the parameters at start: a killed process's log still says which slot it flew."""
+    cfg.log_dir.mkdir(parents=True, exist_ok=True)
+    rec = McapRecorder(cfg.log_dir / f"autopilot-{cfg.sysid}.mcap")
+    rec.add_metadata("config", {"sysid": cfg.sysid, "role": cfg.role.value, "rate_hz": cfg.rate_hz,
+                                "pacing": cfg.pacing.value, "source": cfg.source})
+    rec.add_metadata("params", params_metadata(store))
+    log.info("recording to %s", rec.path)
+    return rec
 
 
 class AutopilotProcess:
@@ -64,11 +82,12 @@ class AutopilotProcess:
         self.lockstep = cfg.pacing is Pacing.LOCKSTEP
         self.stop = threading.Event()
         self.store = ParamStore(cfg.param_file, cfg.params)
-        for e in self.store.load_errors:
-            log.warning("%s", e)
+        for e in self.store.load_errors:  # a corrupt file (moved aside) is an error, a refused value a warning
+            (log.error if "unreadable" in e else log.warning)("%s", e)
         self.ctrl = FormationController(self.store.controller_params())
         self.nav = Navigator.from_params(self.store.controller_params())  # None: NAV_ENABLE = 0
         self.counters: Counter = Counter()
+        self.rec = open_recorder(cfg, self.store)  # first: a bad log dir fails before any socket or zenoh session
         self.link = MavlinkLink(cfg.sysid, cfg.endpoints, self.counters, cfg.signing_key_file)
         self.vehicle = MavlinkVehicle(cfg.sysid, self.store, self.link.send, on_param_change=self._on_param_change,
                                       counters=self.counters)
@@ -79,12 +98,9 @@ class AutopilotProcess:
                               make_mission(cfg, self.vehicle, self.store, self.counters, origin))
         self.ready = Readiness(cfg, self.store, self.vehicle, self.role, self.own_input, self.leader_input,
                                self._clock, self._now)
+        self.rec.on_fail = self.ready.recording_failed
         self.zenoh = ZenohLink(cfg.sysid, cfg.zenoh_endpoint, self.role.liveliness, self.own_input.on_payload)
-        cfg.log_dir.mkdir(parents=True, exist_ok=True)
-        self.rec = McapRecorder(cfg.log_dir / f"autopilot-{cfg.sysid}.mcap")
-        self.rec.add_metadata("config", {"sysid": cfg.sysid, "role": cfg.role.value, "rate_hz": cfg.rate_hz,
-                                         "pacing": cfg.pacing.value, "source": cfg.source})
-        self.seq = 0
+        self.seq, self.epoch = 0, new_epoch()  # commands: order within this start's epoch
         self.t_start = time.monotonic()
         self.pacer = (LockstepPacer(self.own_input, self._keep_gcs_fed) if self.lockstep
                       else RealtimePacer(cfg.rate_hz, cfg.time_scale, self.stop))
@@ -147,7 +163,7 @@ class AutopilotProcess:
             log.exception("tick %d failed; commanding zero", tick.index)
             try:
                 self.seq += 1
-                self.zenoh.publish_cmd(stop_message(self.cfg.sysid, self.seq).SerializeToString())
+                self.zenoh.publish_cmd(stop_message(self.cfg.sysid, self.seq, epoch=self.epoch).SerializeToString())
             except Exception:  # noqa: BLE001
                 pass
 
@@ -173,7 +189,8 @@ class AutopilotProcess:
             if not stale_own and self.vehicle.armed and plan.target is not None:
                 cmd, st = self.ctrl.update(1.0 / self.cfg.rate_hz, own, plan.target, plan.geometry)
                 tau_u, tau_r = cmd.tau_u_n, cmd.tau_r_nm
-            cmd_msg = command_message(self.cfg.sysid, stamp, self.seq, state_tick, tau_u, tau_r, plan.mode)
+            cmd_msg = command_message(self.cfg.sysid, stamp, self.seq, state_tick, tau_u, tau_r, plan.mode,
+                                      epoch=self.epoch)
             self.zenoh.publish_cmd(cmd_msg.SerializeToString())
         status = status_message(sysid=self.cfg.sysid, stamp_ns=stamp, seq=self.seq, tick=tick, st=st, tau_u_n=tau_u,
                                 tau_r_nm=tau_r, compute_ns=time.monotonic_ns() - t0, leader_age_s=leader_age,
@@ -192,7 +209,8 @@ class AutopilotProcess:
             self.vehicle.system_time(own_msg.stamp_ns // 1_000_000)  # the watermark for vessels following this one
             if not self.role.commands:  # the relay: acknowledge the tick, its telemetry is out
                 self.zenoh.publish_cmd(command_message(self.cfg.sysid, stamp, self.seq, state_tick, 0.0, 0.0,
-                                                       CommandMode.COMMAND_MODE_MANUAL).SerializeToString())
+                                                       CommandMode.COMMAND_MODE_MANUAL,
+                                                       epoch=self.epoch).SerializeToString())
 
     def _record(self, stamp, state_tick, status, own_msg, plan, cmd_msg) -> None:
         """MCAP, one message per loop per channel: status, cmd, own state used, tracked target."""
@@ -210,7 +228,7 @@ class AutopilotProcess:
     def close(self) -> None:
         self.stop.set()
         self.link.close()
-        self.rec.add_metadata("params", {k: (int(v) if isinstance(v, bool) else v) for k, v in self.store.values.items()})
+        self.rec.add_metadata("params", params_metadata(self.store))
         self.rec.add_metadata("counters", {"rejected_state": self.own_input.rejected,
                                            "unsigned_refused": self.counters["unsigned_refused"],
                                            "overruns": self.pacer.overruns, **self.counters})

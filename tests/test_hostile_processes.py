@@ -1,0 +1,336 @@
+"""Issue 13 against real processes (plant, virtual leader, follower in lockstep; real zenoh on
+loopback, real MAVLink UDP): spoofed leader fixes, killed and restarted autopilots."""
+
+import json
+import math
+import os
+import signal
+import subprocess
+import threading
+import time
+
+import numpy as np
+from pymavlink import mavutil
+
+from autopilot.msgs import CommandMode
+from conftest import cli
+from plantproc import free_port, start_plant, stop
+from swarmproc import follower_log_metrics, start_autopilot, write_vessel_config
+
+FAR_LAT_DEG, FAR_LON_DEG = -60.0, -150.0  # 16 000 km from the origin (59.437 N, 10.479 E) in its tangent plane
+# sim-time windows (s) of the attack: short bursts (< FS_LEAD_TMO_S), then a sustained one
+BURST_JUMP = (30.0, 30.6)  # the leader's position + 10 km north
+BURST_FAR = (40.0, 40.6)  # a position ~15 000 km away
+SUSTAINED = (50.0, 53.0)  # + 10 km north, for 3 s: two "leaders" disagree
+
+
+class Spoofer(threading.Thread):
+    """Reads the virtual leader's GLOBAL_POSITION_INT on the GCS port and, inside the attack
+    windows, sends a forged copy with sysid 1 to the follower's leader port: same stamp (+1 ms),
+    velocity and heading, another position. Collects the follower's STATUSTEXTs."""
+
+    def __init__(self, gcs_port: int, target_port: int, follower: int) -> None:
+        super().__init__(daemon=True)
+        self.gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255, dialect="common")
+        self.out = mavutil.mavlink_connection(f"udpout:127.0.0.1:{target_port}", source_system=1, source_component=1,
+                                              dialect="common")
+        self.follower = follower
+        self.sent = 0
+        self.texts: list[tuple[float, str]] = []  # (leader sim time when seen, text)
+        self.t_s = 0.0
+        self.halt = threading.Event()
+
+    def _forge(self, m) -> None:
+        t = m.time_boot_ms * 1e-3
+        if BURST_FAR[0] <= t < BURST_FAR[1]:
+            lat, lon = int(FAR_LAT_DEG * 1e7), int(FAR_LON_DEG * 1e7)
+        elif BURST_JUMP[0] <= t < BURST_JUMP[1] or SUSTAINED[0] <= t < SUSTAINED[1]:
+            lat, lon = m.lat + int(10_000.0 / 111_300.0 * 1e7), m.lon  # 10 km north
+        else:
+            return
+        self.out.mav.global_position_int_send(m.time_boot_ms + 1, lat, lon, m.alt, m.relative_alt, m.vx, m.vy, m.vz,
+                                              m.hdg)
+        self.sent += 1
+
+    def run(self) -> None:
+        while not self.halt.is_set():
+            m = self.gcs.recv_match(type=["GLOBAL_POSITION_INT", "STATUSTEXT"], blocking=True, timeout=0.2)
+            if m is None:
+                continue
+            if m.get_type() == "STATUSTEXT" and m.get_srcSystem() == self.follower:
+                self.texts.append((self.t_s, m.text))
+            elif m.get_type() == "GLOBAL_POSITION_INT" and m.get_srcSystem() == 1:
+                self.t_s = m.time_boot_ms * 1e-3
+                self._forge(m)
+
+
+def _window(s, lo, hi):
+    return (s["t"] >= lo) & (s["t"] < hi)
+
+
+def test_spoofed_leader_fixes_never_pull_a_follower_off_its_slot(tmp_path):
+    """A 10 km jump and a position 15 000 km away, each for 0.6 s, leave the follower in its
+    slot; 3 s of disagreement is the leader-lost failsafe (HOLD), never a pull, and the formation
+    resumes when it ends. Each run of rejections is announced once, every rejection counted."""
+    zport, gcs_port, peer = free_port(), free_port(), free_port()
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    lead = write_vessel_config(tmp_path / "v1.toml", 1, "virtual-leader",
+                               [f"udpout:127.0.0.1:{gcs_port}", f"udpout:127.0.0.1:{peer}"], zport, "lockstep", logs, {})
+    foll = write_vessel_config(tmp_path / "v2.toml", 2, "follower",
+                               [f"udpout:127.0.0.1:{gcs_port}", f"udpin:127.0.0.1:{peer}"], zport, "lockstep", logs,
+                               {"FORM_DIST_M": 5.0, "FORM_ANG_DEG": 90.0})
+    spoofer = Spoofer(gcs_port, peer, 2)
+    spoofer.start()
+    plant = start_plant(zport, "--scenario", "paper-line", "--pacing", "lockstep", "--duration", "70",
+                        "--wait-autopilots", "1", ready=False)
+    aps = [start_autopilot(lead), start_autopilot(foll)]
+    try:
+        _, err = plant.communicate(timeout=240)
+    finally:
+        rcs = [stop(a, signal.SIGTERM)[0] for a in aps]
+        spoofer.halt.set()
+        spoofer.join(2)
+    assert plant.returncode == 0, err[-2000:]
+    assert rcs == [0, 0]
+    _, s = follower_log_metrics(logs / "autopilot-2.mcap", 2, 5.0, math.pi / 2)
+    err_m = np.abs(s["dist"] - 5.0)
+    formation = s["mode"] == CommandMode.COMMAND_MODE_FORMATION
+    bursts = _window(s, 28.0, SUSTAINED[0])  # settled before the first burst, through both bursts
+    assert formation[bursts].all(), "short bursts: no failsafe"
+    assert np.nanmax(err_m[bursts]) < 0.05, np.nanmax(err_m[bursts])
+    hold = (s["mode"] == CommandMode.COMMAND_MODE_HOLD) & (s["t"] > BURST_FAR[1])
+    t_hold = s["t"][hold]
+    assert len(t_hold) and SUSTAINED[0] + 1.0 - 0.15 <= t_hold[0] <= SUSTAINED[0] + 1.0 + 0.15, t_hold[:1]
+    assert t_hold[-1] <= SUSTAINED[1] + 1.0 + 0.15, "failsafe ends FS_LEAD_TMO_S after the last rejection"
+    attack = _window(s, SUSTAINED[0], SUSTAINED[1] + 1.2)
+    north = s["state"][attack, 0]
+    assert north.max() - s["state"][_window(s, 49.0, SUSTAINED[0]), 0].max() < 0.5, "no pull north, towards the spoof"
+    assert formation[s["t"] > 64.0].all() and np.nanmax(err_m[s["t"] > 64.0]) < 0.1, "back in its slot"
+    texts = [x for _, x in spoofer.texts]
+    assert sum(x.startswith("leader fix rejected") for x in texts) == 3, texts  # one per run of rejections
+    assert texts.count("leader fixes disagree: leader lost") == 1, texts
+    assert sum(x.startswith("FAILSAFE leader lost") for x in texts) == 1, texts
+    from mcap.reader import make_reader
+
+    with open(logs / "autopilot-2.mcap", "rb") as f:
+        counters = {m.name: m.metadata for m in make_reader(f).iter_metadata()}["counters"]
+    assert int(counters["leader_jump"]) == spoofer.sent > 40, (counters, spoofer.sent)
+
+
+def _wait_for(cond, timeout_s: float, what: str) -> None:
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if cond():
+            return
+        time.sleep(0.05)
+    raise TimeoutError(what)
+
+
+def _status_ticks(path):
+    from gcs_tools.mcap_files import McapLog
+
+    lg = McapLog(path)
+    return [m.log_time for _, topic, m in lg.messages({"usv/2/status"})], lg
+
+
+def test_a_killed_then_restarted_autopilot_keeps_both_logs_and_both_are_reported(tmp_path):
+    """SIGKILL a real-time follower, start it again: the killed run's MCAP is kept (a new file per
+    start), loses at most a flush interval, and `usv-gcs report` and the swarm summary read both."""
+    zport, gcs_port, peer = free_port(), free_port(), free_port()
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    lead = write_vessel_config(tmp_path / "v1.toml", 1, "virtual-leader",
+                               [f"udpout:127.0.0.1:{gcs_port}", f"udpout:127.0.0.1:{peer}"], zport, "realtime", logs, {})
+    foll = write_vessel_config(tmp_path / "v2.toml", 2, "follower", [f"udpin:127.0.0.1:{peer}"], zport, "realtime",
+                               logs, {"FORM_DIST_M": 5.0, "FORM_ANG_DEG": 90.0})
+    plant = start_plant(zport, "--scenario", "paper-line", "--mcap", str(logs / "plant.mcap"))
+    aps = [start_autopilot(lead), start_autopilot(foll)]
+    first = logs / "autopilot-2.mcap"
+    try:
+        _wait_for(lambda: len(_status_ticks(first)[0]) > 100, 30, "the follower logs")
+        time.sleep(0.6)  # into a flush interval
+        killed_at_ns = time.time_ns()
+        os.kill(aps[1].pid, signal.SIGKILL)
+        aps[1].wait(10)
+        aps[1] = start_autopilot(foll)
+        restarted_ns = time.time_ns()
+        _wait_for(lambda: (logs / "autopilot-2-r1.mcap").exists() and
+                  len(_status_ticks(logs / "autopilot-2-r1.mcap")[0]) > 100, 30, "the restarted follower logs")
+    finally:
+        rcs = [stop(a, signal.SIGINT)[0] for a in aps]
+        stop(plant, signal.SIGINT)
+    assert rcs[1] == 0
+    # the plant takes the restarted autopilot's commands at once (a new epoch), not after its old seq
+    from autopilot.msgs import ActuatorCommand
+    from gcs_tools.mcap_files import McapLog
+
+    plant_log = McapLog(logs / "plant.mcap")
+    applied = [(m.log_time, ActuatorCommand.FromString(m.data).mode)
+               for _, _, m in plant_log.messages({"usv/2/cmd_applied"})]
+    after = [mode for t, mode in applied if t > restarted_ns + 500_000_000]
+    assert len(after) > 50 and CommandMode.COMMAND_MODE_STOP not in after, "held, not stale, 0.5 s after the restart"
+    counters = plant_log.metadata["counters"]
+    assert counters["new_epochs"] == "2" and "rejected_out_of_order" not in counters, counters
+    ticks, killed = _status_ticks(first)
+    assert not killed.complete and len(ticks) > 100, "the killed run's log is kept, read without its index"
+    lost_s = (killed_at_ns - ticks[-1]) * 1e-9
+    assert 0.0 <= lost_s < 0.35, f"{lost_s:.3f} s of log lost at the kill (flush interval 0.25 s)"
+    ticks2, restarted = _status_ticks(logs / "autopilot-2-r1.mcap")
+    assert restarted.complete and ticks2[0] > ticks[-1]
+    rep = subprocess.run([cli("usv-gcs"), "report", str(logs), "--out", str(tmp_path / "report")],
+                         capture_output=True, text=True, timeout=120)
+    assert rep.returncode == 0, rep.stderr[-2000:]
+    loop = json.loads((tmp_path / "report" / "metrics.json").read_text())["loop"]["2"]
+    assert loop["process_starts"] == 2 and loop["log_complete"] is False
+    assert loop["ticks"] > 0.95 * (len(ticks) + len(ticks2)), (loop["ticks"], len(ticks), len(ticks2))  # both runs
+    from gcs_tools.swarm import summary_table
+
+    table, _, _ = summary_table(logs, "paper-line")
+    assert "sysid 2: 2 process start(s) joined" in table and "process killed" in table, table
+
+
+def test_a_parameter_the_disk_refuses_leaves_the_gcs_link_alive(tmp_path):
+    """The parameter file's directory turns into a plain file under a running autopilot: a
+    PARAM_SET is echoed with the old value and an ERROR STATUSTEXT, and the link keeps answering
+    (the reader thread used to die on the OSError, and the GCS link with it)."""
+    from pymavlink.dialects.v20 import common as mav
+
+    gcs_port = free_port()
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    pdir = tmp_path / "params"
+    cfg = write_vessel_config(tmp_path / "v7.toml", 7, "follower", [f"udpout:127.0.0.1:{gcs_port}"], free_port(),
+                              "realtime", logs, {"FORM_DIST_M": 5.0})
+    cfg.write_text(cfg.read_text().replace(f'param_file = "{logs}/params-7.json"', f'param_file = "{pdir}/p.json"'))
+    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255, source_component=190,
+                                     dialect="common")
+
+    def recv(cond, timeout_s=5.0):
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            m = gcs.recv_match(type=["PARAM_VALUE", "STATUSTEXT", "HEARTBEAT"], blocking=True, timeout=0.2)
+            if m is not None and m.get_srcSystem() == 7 and cond(m):
+                return m
+        return None
+
+    ap = start_autopilot(cfg)
+    try:
+        assert recv(lambda m: m.get_type() == "HEARTBEAT") is not None
+        gcs.mav.param_set_send(7, 1, b"FORM_DIST_M", 6.0, mav.MAV_PARAM_TYPE_REAL32)
+        assert recv(lambda m: m.get_type() == "PARAM_VALUE" and m.param_value == 6.0) is not None, "stored"
+        import shutil
+
+        shutil.rmtree(pdir)
+        pdir.write_text("")  # no directory: saving raises an OSError, as root too
+        texts = []
+        gcs.mav.param_set_send(7, 1, b"FORM_DIST_M", 7.0, mav.MAV_PARAM_TYPE_REAL32)
+        echo = recv(lambda m: m.get_type() == "PARAM_VALUE" and m.param_id == "FORM_DIST_M"
+                    or (m.get_type() == "STATUSTEXT" and texts.append((m.severity, m.text))))
+        assert echo is not None and echo.param_value == 6.0, "the old value echoed: not applied"
+        said = any("not stored" in t for _, t in texts) or \
+            recv(lambda m: m.get_type() == "STATUSTEXT" and "not stored" in m.text, 2.0) is not None
+        assert said, texts
+        for _ in range(3):  # the link goes on answering
+            gcs.mav.param_request_read_send(7, 1, b"FORM_DIST_M", -1)
+            m = recv(lambda m: m.get_type() == "PARAM_VALUE" and m.param_id == "FORM_DIST_M")
+            assert m is not None and m.param_value == 6.0
+    finally:
+        rc, err = stop(ap, signal.SIGINT)
+        gcs.close()
+    assert rc == 0, err[-2000:]
+    assert "Traceback" not in err and "FORM_DIST_M: not stored" in err
+
+
+def test_a_start_the_machine_refuses_is_one_line_and_an_exit_not_a_hang(tmp_path):
+    """A log dir that cannot be created (under a plain file), and a MAVLink port already taken:
+    exit 1 with one line, promptly (it used to traceback after zenoh was open, and hang)."""
+    import socket
+
+    (tmp_path / "plain").write_text("")
+    taken = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    taken.bind(("127.0.0.1", 0))
+    cases = {"log dir": ([f"udpout:127.0.0.1:{free_port()}"], tmp_path / "plain" / "logs"),
+             "port": ([f"udpin:127.0.0.1:{taken.getsockname()[1]}"], tmp_path / "logs")}
+    try:
+        for what, (endpoints, log_dir) in cases.items():
+            cfg = write_vessel_config(tmp_path / "v.toml", 7, "follower", endpoints, free_port(), "realtime",
+                                      log_dir, {})
+            cfg.write_text(cfg.read_text().replace(f"{log_dir}/params-7.json", f"{tmp_path}/params-7.json"))
+            t0 = time.monotonic()
+            p = subprocess.run([cli("usv-autopilot"), "--config", str(cfg)], capture_output=True, text=True,
+                               timeout=30)
+            lines = [x for x in p.stderr.splitlines() if " INFO " not in x]
+            assert p.returncode == 1 and len(lines) == 1 and "cannot start" in lines[0], (what, p.stderr[-2000:])
+            assert time.monotonic() - t0 < 15, what
+    finally:
+        taken.close()
+
+
+def _mount_small_tmpfs(path, size: str) -> bool:
+    path.mkdir()
+    p = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(path)], capture_output=True,
+                       text=True)
+    return p.returncode == 0
+
+
+def test_a_full_log_disk_degrades_the_log_not_control(tmp_path):
+    """The follower's log dir is a 64 KiB tmpfs: when it fills, recording stops with an ERROR
+    STATUSTEXT and SYS_STATUS LOGGING unhealthy, while the commands, heartbeats and SIGINT go on
+    (every tick used to fail: zero command; and SIGINT hung in close)."""
+    import pytest
+    from pymavlink.dialects.v20 import common as mav
+
+    disk = tmp_path / "disk"
+    if not _mount_small_tmpfs(disk, "64k"):
+        pytest.skip("mounting a tmpfs is not permitted here (needs root / CAP_SYS_ADMIN)")
+    zport, gcs_port, peer = free_port(), free_port(), free_port()
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255, dialect="common")
+    lead = write_vessel_config(tmp_path / "v1.toml", 1, "virtual-leader", [f"udpout:127.0.0.1:{peer}"], zport,
+                               "realtime", logs, {})
+    foll = write_vessel_config(tmp_path / "v2.toml", 2, "follower",
+                               [f"udpout:127.0.0.1:{gcs_port}", f"udpin:127.0.0.1:{peer}"], zport, "realtime", disk,
+                               {"FORM_DIST_M": 5.0, "FORM_ANG_DEG": 90.0})
+    foll.write_text(foll.read_text().replace(f"{disk}/params-2.json", f"{logs}/params-2.json"))
+    plant = start_plant(zport, "--scenario", "paper-line", "--mcap", str(logs / "plant.mcap"))
+    aps = []
+    try:
+        aps = [start_autopilot(lead), start_autopilot(foll)]
+
+        def recv(cond, timeout_s):
+            end = time.monotonic() + timeout_s
+            while time.monotonic() < end:
+                m = gcs.recv_match(blocking=True, timeout=0.2)
+                if m is not None and m.get_srcSystem() == 2 and cond(m):
+                    return m
+            return None
+
+        said = recv(lambda m: m.get_type() == "STATUSTEXT" and m.text.startswith("recording stopped"), 30)
+        assert said is not None and said.severity == mav.MAV_SEVERITY_ERROR
+        full_ns = time.time_ns()
+        hb = [recv(lambda m: m.get_type() == "HEARTBEAT", 2.0) for _ in range(3)]
+        assert all(h is not None and h.system_status == mav.MAV_STATE_ACTIVE for h in hb), "flying, armed"
+        st = recv(lambda m: m.get_type() == "SYS_STATUS", 3.0)
+        assert st is not None and not st.onboard_control_sensors_health & mav.MAV_SYS_STATUS_LOGGING
+        assert st.onboard_control_sensors_health & mav.MAV_SYS_STATUS_SENSOR_GPS, "the rest is healthy"
+        t0 = time.monotonic()
+        rc, err = stop(aps[1], signal.SIGINT, timeout_s=10)
+        assert rc == 0 and time.monotonic() - t0 < 5, err[-2000:]
+        assert "failed; commanding zero" not in err, "no tick failed"
+    finally:
+        for p in [*aps, plant]:
+            try:
+                stop(p, signal.SIGINT)
+            except subprocess.TimeoutExpired:
+                pass  # (stop() killed it) the tmpfs must be unmounted whatever happened
+        gcs.close()
+        subprocess.run(["umount", str(disk)], check=False)
+    from autopilot.msgs import ActuatorCommand
+    from gcs_tools.mcap_files import McapLog
+
+    applied = [(m.log_time, ActuatorCommand.FromString(m.data).mode)
+               for _, _, m in McapLog(logs / "plant.mcap").messages({"usv/2/cmd_applied"})]
+    after = [mode for t, mode in applied if full_ns < t < full_ns + 2_000_000_000]
+    assert len(after) > 100 and CommandMode.COMMAND_MODE_STOP not in after, "commands went on after the disk filled"
