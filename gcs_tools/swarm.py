@@ -154,7 +154,8 @@ def summary_table(log_dir: Path, scenario: str) -> tuple[str, dict, bool]:
     from sitl_plant.verdict import steadiness
 
     m, _, _ = metrics_from_logs(log_dir, scenario)
-    bounds = resolve(log_dir / "scenario.toml").verdict
+    written = log_dir / "scenario.toml"  # the swarm's own; else the named scenario's bounds
+    bounds = resolve(written if written.exists() else scenario).verdict
     (log_dir / "metrics.json").write_text(json.dumps(m, indent=2) + "\n")
     rows = ["sysid  final |l-l_d| m  final |phi-phi_d| rad  RMS dist m  RMS angle rad  peak u m/s  settle s  overruns  lateness p99 ms  converged"]
     ok_all = True
