@@ -21,6 +21,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from sitl_plant.tables import exact_fields
+
 SCHEMA: dict[str, dict[str, str]] = {
     "own_state": {"enabled": "bool", "seed": "int", "position_sigma_m": "num", "position_walk_m_sqrt_s": "num",
                   "heading_sigma_rad": "num", "yaw_rate_sigma_rads": "num", "velocity_sigma_ms": "num",
@@ -113,12 +115,7 @@ def parse(doc: dict) -> Impairments:
 
 
 def _table(t: dict, schema: dict[str, str], where: str) -> dict:
-    missing = [k for k in schema if k not in t]
-    if missing:
-        raise ImpairmentError(f"{where}: missing field(s) {', '.join(missing)}")
-    extra = [k for k in t if k not in schema]
-    if extra:
-        raise ImpairmentError(f"{where}: unknown field(s) {', '.join(extra)}")
+    exact_fields(t, schema, where, ImpairmentError)
     out = {}
     for k, kind in schema.items():
         v = t[k]

@@ -28,6 +28,8 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from sitl_plant.tables import exact_fields
+
 DIVERGED, CONVERGED, BOUNDED, TOO_SHORT = "diverged", "converged", "bounded", "too short"
 
 
@@ -51,12 +53,7 @@ class VerdictBounds:
     @classmethod
     def from_table(cls, table: dict, where: str = "verdict") -> "VerdictBounds":
         names = [f.name for f in fields(cls)]
-        missing = [n for n in names if n not in table]
-        if missing:
-            raise VerdictError(f"{where}: missing field(s) {', '.join(missing)}")
-        unknown = [k for k in table if k not in names]
-        if unknown:
-            raise VerdictError(f"{where}: unknown field(s) {', '.join(unknown)}")
+        exact_fields(table, names, where, VerdictError)
         for n in names:
             v = table[n]
             if isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(v) or not v > 0:
