@@ -213,20 +213,22 @@ class PlantCore:
         """The thrust the hulls get: the held command, or with [impairments.thrusters] the
         thrusters' output over the last step."""
         applied = self.thrusters.applied if self.scn.impairments.thrusters.enabled else self.tau
-        return [
-            ActuatorCommand(schema_version=SCHEMA_VERSION, vessel_id=vid, stamp_ns=self.t_ns, seq=max(self.cmd_seq[i], 0),
-                            state_tick=max(self.cmd_state_tick[i], 0), tau_u_n=float(applied[i, 0]),
-                            tau_r_nm=float(applied[i, 1]),
-                            mode=CommandMode.COMMAND_MODE_STOP if self.stale[i] else CommandMode.COMMAND_MODE_FORMATION)
-            for i, vid in enumerate(self.ids)
-        ]
+        return self._command_messages(applied, with_mode=True)
 
     def held_messages(self) -> list[ActuatorCommand]:
         """The held commands (before the thrusters), for the log when [impairments.thrusters] is on."""
-        return [ActuatorCommand(schema_version=SCHEMA_VERSION, vessel_id=vid, stamp_ns=self.t_ns,
+        return self._command_messages(self.tau, with_mode=False)
+
+    def _command_messages(self, tau: np.ndarray, with_mode: bool) -> list[ActuatorCommand]:
+        out = []
+        for i, vid in enumerate(self.ids):
+            m = ActuatorCommand(schema_version=SCHEMA_VERSION, vessel_id=vid, stamp_ns=self.t_ns,
                                 seq=max(self.cmd_seq[i], 0), state_tick=max(self.cmd_state_tick[i], 0),
-                                tau_u_n=float(self.tau[i, 0]), tau_r_nm=float(self.tau[i, 1]))
-                for i, vid in enumerate(self.ids)]
+                                tau_u_n=float(tau[i, 0]), tau_r_nm=float(tau[i, 1]))
+            if with_mode:
+                m.mode = CommandMode.COMMAND_MODE_STOP if self.stale[i] else CommandMode.COMMAND_MODE_FORMATION
+            out.append(m)
+        return out
 
     def load_messages(self) -> list[EnvironmentLoads]:
         return [
