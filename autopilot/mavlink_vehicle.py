@@ -1,6 +1,7 @@
 """The MAVLink side of one vessel: identity, modes, arming, and the dispatch of what arrives to
 the commands (mavlink_commands.py), the telemetry streams (mavlink_streams.py), the PARAM
-protocol (mavlink_params.py) and the mission protocol (mavlink_mission.py).
+protocol (mavlink_params.py), the mission protocol (mavlink_mission.py) and the FTP refusal
+(mavlink_ftp.py).
 
 Transport-free: ``handle(msg, now_s)`` takes a decoded pymavlink message, ``tick(now_s, telem)``
 emits HEARTBEAT and the streams that are due, and every outgoing message goes through
@@ -35,6 +36,7 @@ from typing import Callable
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.mavlink_commands import Commands
+from autopilot.mavlink_ftp import nak_payload
 from autopilot.mavlink_params import ParamProtocol
 from autopilot.mavlink_streams import DEFAULT_INTERVALS_S, Streams, Telemetry
 from autopilot.param_store import ParamEncoding, ParamStore
@@ -46,7 +48,7 @@ __all__ = ["DEFAULT_INTERVALS_S", "MavlinkVehicle", "Mode", "Telemetry"]
 MISSION_MESSAGES = ("MISSION_REQUEST_LIST", "MISSION_COUNT", "MISSION_ITEM", "MISSION_ITEM_INT", "MISSION_REQUEST",
                     "MISSION_REQUEST_INT", "MISSION_ACK", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT")
 TARGETED = ("PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET", "COMMAND_LONG", "COMMAND_INT", "SET_MODE",
-            *MISSION_MESSAGES)
+            "FILE_TRANSFER_PROTOCOL", *MISSION_MESSAGES)
 
 
 class MavlinkVehicle:
@@ -187,6 +189,16 @@ class MavlinkVehicle:
             self._mission_message(msg, t)
         elif t == "SET_MODE":
             self.set_mode(int(msg.custom_mode))
+        elif t == "FILE_TRANSFER_PROTOCOL":
+            self._ftp(msg)
+
+    def _ftp(self, msg) -> None:
+        reply = nak_payload(msg.payload)
+        if reply is None:
+            self.counters["rejected_ftp"] += 1
+            return
+        self.counters["ftp_nak"] += 1
+        self.send(self.enc.file_transfer_protocol_encode(0, msg.get_srcSystem(), msg.get_srcComponent(), reply))
 
     def _mission_message(self, msg, t: str) -> None:
         if self.mission is not None:

@@ -1,5 +1,8 @@
 """Drive MAVProxy (the PyPI package, headless) like a user at its prompt: commands on stdin, its
-console read back; every wait bounded."""
+console read back; every wait bounded.
+
+The console is read line by line on a thread: a select() on the pipe beside a buffered
+readline() loses the lines already sitting in the buffer."""
 
 from __future__ import annotations
 
@@ -14,10 +17,11 @@ MAVPROXY = shutil.which("mavproxy.py", path=str(Path(sys.executable).parent))
 
 
 class MavProxy:
-    def __init__(self, port: int, target_system: int, cwd: Path) -> None:
+    def __init__(self, port: int, target_system: int | None, cwd: Path) -> None:
         assert MAVPROXY, "MAVProxy comes with the interop extra (deploy/test.sh installs it)"
-        self.proc = subprocess.Popen([sys.executable, MAVPROXY, f"--master=udpin:127.0.0.1:{port}",
-                                      f"--target-system={target_system}", "--cmd=set heartbeat 0;"], cwd=cwd,
+        target = [] if target_system is None else [f"--target-system={target_system}"]
+        self.proc = subprocess.Popen([sys.executable, MAVPROXY, f"--master=udpin:127.0.0.1:{port}", *target,
+                                      "--cmd=set heartbeat 0;"], cwd=cwd,
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         self.lines: list[str] = []
         self._lock = threading.Lock()

@@ -299,13 +299,13 @@ def test_signing_refuses_unsigned_commands_but_telemetry_flows(tmp_path):
 
 
 def test_mavproxy_recognises_vessels_and_reads_their_parameters(tmp_path):
-    """MAVProxy, headless, on one UDP port shared by two vehicles: both detected, all params read."""
-    import shutil
-    import sys
-    from pathlib import Path
+    """MAVProxy, headless, on one UDP port shared by two vehicles: both detected, all params read.
 
-    mavproxy = shutil.which("mavproxy.py", path=str(Path(sys.executable).parent))
-    assert mavproxy, "MAVProxy comes with the interop extra (deploy/test.sh installs it)"
+    Its console is read line by line on a thread (tests/mavproxyproc.py): a select() on the pipe
+    beside a buffered readline() loses the lines already in the buffer (how this test once flaked).
+    """
+    from mavproxyproc import MavProxy
+
     port = free_port()
     logs = tmp_path / "logs"
     logs.mkdir()
@@ -316,36 +316,19 @@ def test_mavproxy_recognises_vessels_and_reads_their_parameters(tmp_path):
         aps.append(start_autopilot(cfg))
     out = tmp_path / "mavproxy"
     out.mkdir()
+    mp = MavProxy(port, 7, out)
     try:
-        proc = subprocess.Popen([sys.executable, mavproxy, f"--master=udpin:127.0.0.1:{port}", "--non-interactive",
-                                 "--target-system=7", "--cmd=set heartbeat 0; param fetch;"],
-                                cwd=out, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        text = ""
-        end = time.monotonic() + 45
-        import selectors
-
-        sel = selectors.DefaultSelector()
-        sel.register(proc.stdout, selectors.EVENT_READ)
-        while time.monotonic() < end and "Saved" not in text:
-            if sel.select(timeout=0.5):
-                line = proc.stdout.readline()
-                if not line:
-                    break
-                text += line
-        time.sleep(2.0)  # let it see the second vehicle's heartbeat too
-        proc.terminate()
-        try:
-            rest, _ = proc.communicate(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            rest, _ = proc.communicate()
-        text += rest or ""
+        assert mp.wait("Detected vehicle 7:1", 30), mp.text[-3000:]
+        mark = mp.send("param fetch")
+        saved = mp.wait(f"Saved {len(ALL_PARAMS)} parameters", 60, mark)  # a pass takes a few seconds
+        both = mp.wait("Detected vehicle 8:1", 30)
     finally:
+        text = mp.close()
         for a in aps:
             stop(a, signal.SIGINT)
-    assert "Detected vehicle 7:1" in text and "Detected vehicle 8:1" in text, text[-3000:]
+    assert saved and both, text[-3000:]
     assert "Mode FOLLOW" in text or "FOLLOW>" in text, "MAVProxy shows the mode by name"
-    assert f"Saved {len(ALL_PARAMS)} parameters" in text, text[-3000:]
+    assert "FTP: request timed out" not in text, "the FTP request is refused at once (mavlink_ftp.py)"
     parm = (out / "mav_7_1.parm").read_text().split("\n")
     values = dict(line.split()[:2] for line in parm if line.strip())
     assert float(values["FORM_DIST_M"]) == 7.0 and float(values["TAU_U_MAX_N"]) == 2e5

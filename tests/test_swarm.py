@@ -4,7 +4,6 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -114,27 +113,9 @@ def test_gcs_against_a_running_swarm_formation_change_is_smooth(tmp_path):
     print(f"peak surge speed after the formation change: {peak:.2f} m/s (leader 2.00 m/s)")
 
 
-def _read_until(proc, done, timeout_s: float) -> str:
-    """proc's stdout until done(text so far) or timeout_s (MAVProxy detects each vehicle on its first
-    heartbeat, later on a loaded machine than a fixed wait allowed)."""
-    import selectors
-
-    sel = selectors.DefaultSelector()
-    sel.register(proc.stdout, selectors.EVENT_READ)
-    text, end = "", time.monotonic() + timeout_s
-    while time.monotonic() < end and not done(text):
-        if sel.select(timeout=0.5):
-            line = proc.stdout.readline()
-            if not line:
-                break
-            text += line
-    return text
-
-
 def test_mavproxy_sees_every_vessel_of_the_swarm(tmp_path):
-    import shutil
+    from mavproxyproc import MavProxy
 
-    mavproxy = shutil.which("mavproxy.py", path=str(Path(sys.executable).parent))
     gport = free_port()
     log = tmp_path / "run"
     sw = subprocess.Popen([str(ROOT / "deploy" / "sitl" / "swarm.sh"), "--log-dir", str(log), "--gcs-port", str(gport),
@@ -144,12 +125,11 @@ def test_mavproxy_sees_every_vessel_of_the_swarm(tmp_path):
         end = time.monotonic() + 90
         while time.monotonic() < end and not sw.stdout.readline().startswith("ready"):
             assert sw.poll() is None
-        mp = subprocess.Popen([sys.executable, mavproxy, f"--master=udpin:127.0.0.1:{gport}", "--non-interactive",
-                               "--cmd=set heartbeat 0;"], cwd=tmp_path, stdout=subprocess.PIPE,
-                              stderr=subprocess.STDOUT, text=True)
-        text = _read_until(mp, lambda t: all(f"Detected vehicle {sid}:1" in t for sid in (1, 2, 3)), 45.0)
-        mp.terminate()
-        text += mp.communicate(timeout=20)[0]
+        mp = MavProxy(gport, None, tmp_path)  # detects each vehicle on its first heartbeat: wait for all
+        end = time.monotonic() + 45
+        while time.monotonic() < end and not all(f"Detected vehicle {sid}:1" in mp.text for sid in (1, 2, 3)):
+            time.sleep(0.2)
+        text = mp.close()
     finally:
         os.killpg(sw.pid, signal.SIGINT)
         sw.communicate(timeout=60)

@@ -272,3 +272,26 @@ def test_mission_flight_reports_each_waypoint_reached_then_completes(tmp_path):
     assert sink.of("MISSION_CURRENT")[-1].mission_state == MissionState.COMPLETE
     p.mission.set_current(2)  # the GCS moves the current item: the flight must be rebuilt
     assert f.stale
+
+
+def test_ftp_request_gets_an_immediate_nak_so_gcs_fall_back_to_params(tmp_path):
+    """MAVProxy's ``param fetch`` opens @PARAM/param.pck by FTP first; we have no FTP server."""
+    import struct
+
+    from autopilot.mavlink_ftp import ERR_UNKNOWN_COMMAND, HEADER, OP_NAK
+
+    v, sink, _ = _vehicle(tmp_path)
+    open_ro = HEADER.pack(41, 0, 4, 12, 0, 0, 0, 0) + b"@PARAM/param.pck"  # OpenFileRO
+    v.handle(wire(GCS.file_transfer_protocol_encode(0, 7, 1, list(open_ro.ljust(251, b"\0")))), 0.0)
+    (reply,) = sink.of("FILE_TRANSFER_PROTOCOL")
+    seq, session, opcode, size, req_opcode, _b, _p, offset = HEADER.unpack_from(bytes(reply.payload))
+    assert (seq, opcode, size, req_opcode, offset) == (42, OP_NAK, 1, 4, 0)
+    assert bytes(reply.payload)[HEADER.size] == ERR_UNKNOWN_COMMAND
+    assert (reply.target_system, reply.target_component) == (GCS.srcSystem, GCS.srcComponent)
+    # another vessel's request, and a NAK echoed back at us, get no answer
+    v.handle(wire(GCS.file_transfer_protocol_encode(0, 8, 1, list(open_ro.ljust(251, b"\0")))), 0.0)
+    nak = struct.pack("<HBBBBBBI", 1, 0, OP_NAK, 1, 4, 0, 0, 0) + bytes([ERR_UNKNOWN_COMMAND])
+    v.handle(wire(GCS.file_transfer_protocol_encode(0, 7, 1, list(nak.ljust(251, b"\0")))), 0.0)
+    assert len(sink.of("FILE_TRANSFER_PROTOCOL")) == 1
+    assert v.counters["ftp_nak"] == 1 and v.counters["dropped_wrong_target"] == 1
+    assert v.counters["rejected_ftp"] == 1
