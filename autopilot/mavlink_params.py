@@ -5,6 +5,12 @@ the current value (refused ones with a STATUSTEXT saying why, and counted in rej
 valid value the disk would not store is not applied, STATUSTEXT ERROR, counted in
 param_store_failed);
 integers C_CAST (advertised) or BYTEWISE (detected from the value and echoed the same way).
+
+PARAM_REQUEST_LIST is an amplifier (one small request, one PARAM_VALUE per parameter to every
+endpoint), so full lists are paced: at most one per ``PARAM_LIST_MIN_INTERVAL_S`` of wall time.
+A request inside that interval is not dropped but coalesced into one deferred list, sent by
+``poll`` when the interval has passed (counted in param_list_coalesced). A GCS that asks twice
+still gets its list; a flood of requests gets one list per interval.
 """
 
 from __future__ import annotations
@@ -21,6 +27,10 @@ from autopilot.param_store import ALL_PARAMS, ParamEncoding, ParamStorageError, 
 
 log = logging.getLogger("usv-autopilot")
 
+# Wall-clock spacing of full parameter lists (s): a GCS needs one list per connection; ground
+# stations retry after 1-3 s (MAVProxy's fetch_check, QGC's 3 s), so 1 s never delays a real one.
+PARAM_LIST_MIN_INTERVAL_S = 1.0
+
 
 class ParamProtocol:
     def __init__(self, store: ParamStore, enc, send: Callable[[object], None], statustext: Callable[..., None],
@@ -33,8 +43,24 @@ class ParamProtocol:
         self.counters = counters
         self.encoding = encoding
         self.on_param_change = on_param_change
+        self._last_list_s = -math.inf
+        self._list_pending = False
 
-    def request_list(self) -> None:
+    def request_list(self, now_s: float) -> None:
+        """PARAM_REQUEST_LIST at wall time now_s: the list now, or one deferred list (see top)."""
+        if now_s - self._last_list_s >= PARAM_LIST_MIN_INTERVAL_S:
+            self._send_list(now_s)
+        else:
+            self.counters["param_list_coalesced"] += 1
+            self._list_pending = True
+
+    def poll(self, now_s: float) -> None:
+        """Send the deferred list once its interval has passed (called from the vehicle's ticks)."""
+        if self._list_pending and now_s - self._last_list_s >= PARAM_LIST_MIN_INTERVAL_S:
+            self._send_list(now_s)
+
+    def _send_list(self, now_s: float) -> None:
+        self._last_list_s, self._list_pending = now_s, False
         for i in range(len(ALL_PARAMS)):
             self._param_value(i)
 

@@ -107,8 +107,14 @@ class MavlinkVehicle:
             if wall_s - self._last_keepalive >= 1.0:
                 self._last_keepalive = wall_s
                 self.heartbeat(failsafe)
-            if self.mission is not None:
-                self.mission.tick(time.monotonic())
+            self._wall_timers()
+
+    def _wall_timers(self) -> None:
+        """The protocols' wall-clock timers (a GCS's timeouts are wall-clock, also in lockstep)."""
+        wall_s = time.monotonic()
+        self.params.poll(wall_s)
+        if self.mission is not None:
+            self.mission.tick(wall_s)
 
     def system_time(self, time_boot_ms: int) -> None:
         """SYSTEM_TIME: in lockstep, sent after each tick's telemetry (the followers' watermark)."""
@@ -125,8 +131,7 @@ class MavlinkVehicle:
                 self.heartbeat(t.failsafe)
             for msg_id in self.streams.due(now_s):
                 self.streams.emit(msg_id, t)
-            if self.mission is not None:
-                self.mission.tick(time.monotonic())  # the GCS's timeouts are wall-clock, also in lockstep
+            self._wall_timers()
 
     # --- state changes -------------------------------------------------------------------
     def set_mode(self, number: int) -> int:
@@ -177,7 +182,7 @@ class MavlinkVehicle:
         if t in TARGETED and self._targeted_elsewhere(msg):
             return
         if t == "PARAM_REQUEST_LIST":
-            self.params.request_list()
+            self.params.request_list(time.monotonic())  # pacing is wall-clock, also in lockstep
         elif t == "PARAM_REQUEST_READ":
             self.params.request_read(msg)
         elif t == "PARAM_SET":

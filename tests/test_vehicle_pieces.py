@@ -295,3 +295,25 @@ def test_ftp_request_gets_an_immediate_nak_so_gcs_fall_back_to_params(tmp_path):
     assert len(sink.of("FILE_TRANSFER_PROTOCOL")) == 1
     assert v.counters["ftp_nak"] == 1 and v.counters["dropped_wrong_target"] == 1
     assert v.counters["rejected_ftp"] == 1
+
+
+def test_param_list_requests_are_paced_not_amplified(tmp_path):
+    """A flood of PARAM_REQUEST_LIST gets one list per PARAM_LIST_MIN_INTERVAL_S, never one per
+    request; a request inside the interval is deferred, not lost."""
+    import time
+
+    from autopilot.mavlink_params import PARAM_LIST_MIN_INTERVAL_S
+    from autopilot.param_store import ALL_PARAMS
+
+    v, sink, _ = _vehicle(tmp_path)
+    for _ in range(50):
+        v.handle(wire(GCS.param_request_list_encode(7, 1)), 0.0)
+    n = len(ALL_PARAMS)
+    assert len(sink.of("PARAM_VALUE")) == n, "one list at once, the other 49 coalesced"
+    assert v.counters["param_list_coalesced"] == 49
+    v.params.poll(time.monotonic())  # the interval has not passed: still one list
+    assert len(sink.of("PARAM_VALUE")) == n
+    v.params.poll(time.monotonic() + PARAM_LIST_MIN_INTERVAL_S)  # the deferred list, once
+    v.params.poll(time.monotonic() + 5 * PARAM_LIST_MIN_INTERVAL_S)
+    values = sink.of("PARAM_VALUE")
+    assert len(values) == 2 * n and [m.param_index for m in values[n:]] == list(range(n))
