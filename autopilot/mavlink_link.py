@@ -10,6 +10,10 @@ Counts: ``counters`` (shared with the vehicle, reported in SYS_STATUS): rejected
         SETUP_SIGNING), handler_errors (``on_message`` raised: logged once with its traceback,
         then counted; the reader thread goes on, so a handler's fault never silences the link)
 
+A ``udpin`` endpoint is guarded (udp_guard.py): it replies only to a bounded, expiring set of
+sources that sent a frame that decoded, and drops datagrams beyond a per-source rate before
+parsing them (rate_limited, udpin_evicted).
+
 Transport only: what a message means is the vehicle's and the roles' business.
 """
 
@@ -29,6 +33,8 @@ from typing import Callable
 
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mav
+
+from autopilot.udp_guard import UdpinGuard, UdpinPolicy
 
 log = logging.getLogger("usv-autopilot")
 
@@ -80,12 +86,14 @@ def load_signing_key(path) -> bytes:
 
 class MavlinkLink:
     def __init__(self, sysid: int, endpoints: list[str], counters: Counter,
-                 signing_key_file: str | Path | None = None) -> None:
+                 signing_key_file: str | Path | None = None, udpin_policy: UdpinPolicy = UdpinPolicy()) -> None:
         self.sysid = sysid
         self.endpoints = list(endpoints)
         self.counters = counters
         self.conns = [mavutil.mavlink_connection(ep, source_system=sysid, source_component=1, dialect="common")
                       for ep in endpoints]
+        self.guards = [UdpinGuard(c, counters, udpin_policy) for c in self.conns
+                       if isinstance(c, mavutil.mavudp) and c.udp_server]
         self._send_lock = threading.Lock()
         self._stop = threading.Event()
         self._readers: list[threading.Thread] = []

@@ -362,3 +362,104 @@ def test_lockstep_leader_messages_stamped_far_ahead_are_dropped_not_kept_for_eve
     leader.advance_to(1_020_000_000, stop)
     est, _ = leader.snapshot(1.02)
     assert est is not None and abs(est.x_m) < 0.1
+
+
+# --- udpin endpoints (udp_guard.py) ---------------------------------------------------------
+def _udpin_link(policy):
+    import socket
+
+    from autopilot.mavlink_link import MavlinkLink
+    from plantproc import free_port
+
+    port = free_port()
+    got = []
+    link = MavlinkLink(7, [f"udpin:127.0.0.1:{port}"], Counter(), udpin_policy=policy)
+    link.start(got.append)
+
+    def sock():
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        s.bind(("127.0.0.1", 0))
+        s.settimeout(0.3)
+        return s
+    return link, port, got, sock
+
+
+def _hb(sysid=255):
+    return mav.MAVLink(None, srcSystem=sysid, srcComponent=190).heartbeat_encode(6, 8, 0, 0, 0).pack(
+        mav.MAVLink(None, srcSystem=sysid, srcComponent=190))
+
+
+def _replies(s) -> int:
+    import socket
+
+    n = 0
+    try:
+        while True:
+            s.recv(2048)
+            n += 1
+    except socket.timeout:
+        return n
+
+
+def test_udpin_replies_only_to_a_bounded_expiring_set_of_sources_that_spoke_mavlink():
+    import time
+
+    from autopilot.udp_guard import UdpinPolicy
+
+    link, port, got, sock = _udpin_link(UdpinPolicy(max_clients=3, client_timeout_s=1.0))
+    try:
+        garbage, gcss = sock(), [sock() for _ in range(5)]
+        for s in gcss:
+            s.sendto(_hb(), ("127.0.0.1", port))
+        end = time.monotonic() + 3
+        beats = lambda: sum(m.get_type() == "HEARTBEAT" for m in got)  # noqa: E731
+        while beats() < 5 and time.monotonic() < end:
+            time.sleep(0.02)
+        assert beats() == 5
+        garbage.sendto(b"\xfd" + bytes(range(40)), ("127.0.0.1", port))  # parses as an unknown id, unchecked
+        time.sleep(0.2)
+        link.send(mav.MAVLink(None, 7, 1).heartbeat_encode(11, 3, 0, 0, 4))
+        assert [_replies(s) for s in gcss] == [0, 0, 1, 1, 1], "the three most recently heard"
+        assert _replies(garbage) == 0, "a source of garbage is never replied to"
+        assert link.counters["udpin_evicted"] == 2
+        time.sleep(1.1)  # every client silent past client_timeout_s
+        link.send(mav.MAVLink(None, 7, 1).heartbeat_encode(11, 3, 0, 0, 4))
+        assert sum(_replies(s) for s in gcss) == 0
+        gcss[0].sendto(_hb(), ("127.0.0.1", port))  # speaks again: replied to again
+        time.sleep(0.2)
+        link.send(mav.MAVLink(None, 7, 1).heartbeat_encode(11, 3, 0, 0, 4))
+        assert _replies(gcss[0]) == 1
+    finally:
+        link.close()
+
+
+def test_udpin_drops_a_flooding_source_beyond_its_rate_before_parsing():
+    import time
+
+    from autopilot.udp_guard import UdpinPolicy
+
+    policy = UdpinPolicy(rate_hz=200.0, burst=100.0)
+    link, port, got, sock = _udpin_link(policy)
+    try:
+        flood, gcs = sock(), sock()
+        t0 = time.monotonic()
+        for _ in range(3000):
+            flood.sendto(_hb(200), ("127.0.0.1", port))
+        gcs.sendto(_hb(255), ("127.0.0.1", port))
+        time.sleep(0.5)
+        elapsed = time.monotonic() - t0
+        from_flood = sum(1 for m in got if m.get_srcSystem() == 200)
+        assert from_flood <= policy.burst + policy.rate_hz * elapsed + 1, (from_flood, elapsed)
+        limited = link.counters["rate_limited"]  # the rest the kernel dropped (socket buffer full)
+        assert 1000 <= limited <= 3000 - from_flood, (limited, from_flood)
+        assert any(m.get_srcSystem() == 255 for m in got), "another source is not starved by the flood"
+    finally:
+        link.close()
+
+
+def test_udpin_policy_rejects_bounds_that_are_not_positive():
+    from autopilot.udp_guard import UdpinPolicy
+
+    for bad in ({"max_clients": 0}, {"client_timeout_s": 0.0}, {"rate_hz": float("nan")}, {"burst": 0.0}):
+        with pytest.raises(ValueError, match="udpin policy"):
+            UdpinPolicy(**bad)
