@@ -30,3 +30,14 @@ def nak_payload(request: bytes | list[int]) -> list[int] | None:
         return None
     reply = HEADER.pack((seq + 1) & 0xFFFF, session, OP_NAK, 1, opcode, 0, 0, 0) + bytes([ERR_UNKNOWN_COMMAND])
     return list(reply.ljust(PAYLOAD_LEN, b"\0"))
+
+
+def refuse_ftp(enc, send, counters, msg) -> None:
+    """Answer one FILE_TRANSFER_PROTOCOL message: a NAK (counted ftp_nak), or nothing for a reply
+    or a runt (counted rejected_ftp)."""
+    reply = nak_payload(msg.payload)
+    if reply is None:
+        counters["rejected_ftp"] += 1
+        return
+    counters["ftp_nak"] += 1
+    send(enc.file_transfer_protocol_encode(0, msg.get_srcSystem(), msg.get_srcComponent(), reply))

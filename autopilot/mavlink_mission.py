@@ -214,3 +214,15 @@ def _int_frame(frame: int) -> int:
 def _float_frame(frame: int) -> int:
     return {mav.MAV_FRAME_GLOBAL_INT: mav.MAV_FRAME_GLOBAL,
             mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT: mav.MAV_FRAME_GLOBAL_RELATIVE_ALT}.get(frame, frame)
+
+
+def refuse_missions(enc, send, statustext, counters, msg, t: str) -> None:
+    """The mission protocol of a vessel that flies no missions (a follower, a virtual leader):
+    an empty list on request; uploads and clears refused with MAV_MISSION_UNSUPPORTED."""
+    if t == "MISSION_REQUEST_LIST":
+        send(enc.mission_count_encode(msg.get_srcSystem(), msg.get_srcComponent(), 0, getattr(msg, "mission_type", 0)))
+    elif t in ("MISSION_COUNT", "MISSION_CLEAR_ALL", "MISSION_ITEM", "MISSION_ITEM_INT"):
+        counters["rejected_mission"] += 1
+        statustext("missions: only a leader flies missions", mav.MAV_SEVERITY_WARNING)
+        send(enc.mission_ack_encode(msg.get_srcSystem(), msg.get_srcComponent(), mav.MAV_MISSION_UNSUPPORTED,
+                                    getattr(msg, "mission_type", 0)))

@@ -36,7 +36,8 @@ from typing import Callable
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.mavlink_commands import Commands
-from autopilot.mavlink_ftp import nak_payload
+from autopilot.mavlink_ftp import refuse_ftp
+from autopilot.mavlink_mission import refuse_missions
 from autopilot.mavlink_params import ParamProtocol
 from autopilot.mavlink_streams import DEFAULT_INTERVALS_S, Streams, Telemetry
 from autopilot.param_store import ParamEncoding, ParamStore
@@ -195,24 +196,10 @@ class MavlinkVehicle:
         elif t == "SET_MODE":
             self.set_mode(int(msg.custom_mode))
         elif t == "FILE_TRANSFER_PROTOCOL":
-            self._ftp(msg)
-
-    def _ftp(self, msg) -> None:
-        reply = nak_payload(msg.payload)
-        if reply is None:
-            self.counters["rejected_ftp"] += 1
-            return
-        self.counters["ftp_nak"] += 1
-        self.send(self.enc.file_transfer_protocol_encode(0, msg.get_srcSystem(), msg.get_srcComponent(), reply))
+            refuse_ftp(self.enc, self.send, self.counters, msg)
 
     def _mission_message(self, msg, t: str) -> None:
         if self.mission is not None:
             self.mission.handle(msg, time.monotonic())
-        elif t == "MISSION_REQUEST_LIST":  # no missions on this vessel: an empty list
-            self.send(self.enc.mission_count_encode(msg.get_srcSystem(), msg.get_srcComponent(), 0,
-                                                    getattr(msg, "mission_type", 0)))
-        elif t in ("MISSION_COUNT", "MISSION_CLEAR_ALL", "MISSION_ITEM", "MISSION_ITEM_INT"):
-            self.counters["rejected_mission"] += 1
-            self.statustext("missions: only a leader flies missions", mav.MAV_SEVERITY_WARNING)
-            self.send(self.enc.mission_ack_encode(msg.get_srcSystem(), msg.get_srcComponent(),
-                                                  mav.MAV_MISSION_UNSUPPORTED, getattr(msg, "mission_type", 0)))
+        else:
+            refuse_missions(self.enc, self.send, self.statustext, self.counters, msg, t)
