@@ -99,7 +99,8 @@ class AutopilotProcess:
         self.ready = Readiness(cfg, self.store, self.vehicle, self.role, self.own_input, self.leader_input,
                                self._clock, self._now)
         self.rec.on_fail = self.ready.recording_failed
-        self.zenoh = ZenohLink(cfg.sysid, cfg.zenoh_endpoint, self.role.liveliness, self.own_input.on_payload)
+        self.zenoh = ZenohLink(cfg.sysid, cfg.zenoh_endpoint, self.role.liveliness, self.own_input.on_payload,
+                               on_plant=self.ready.plant_alive)
         self.seq, self.epoch = 0, new_epoch()  # commands: order within this start's epoch
         self.t_start = time.monotonic()
         self.pacer = (LockstepPacer(self.own_input, self._keep_gcs_fed) if self.lockstep
@@ -136,7 +137,7 @@ class AutopilotProcess:
 
     def _keep_gcs_fed(self) -> None:
         """Lockstep with no plant tick for a while: heartbeats go on."""
-        self.vehicle.keepalive(time.monotonic(), self.role.failsafe)
+        self.vehicle.keepalive(time.monotonic(), self.role.failsafe or self.ready.source_lost)
 
     # --- the loop ------------------------------------------------------------------------
     def request_stop(self) -> None:

@@ -5,6 +5,14 @@ battery source (battery.py) and the per-tick telemetry snapshot (GPS fix, sensor
 The process (process.py) calls ``before_plan()`` at the start of each tick (arm_on_start arms at
 the first tick the checks pass), ``after_command(...)`` once the tick's command is known, and
 ``telemetry(...)`` for the vehicle's streams.
+
+The own-state source is watched (``source_lost``): when the plant's liveliness token goes away
+(``plant_alive(False)``, from zenoh) or a state that was fresh gets older than FS_STATE_TMO_S,
+the GCS is told at once — STATUSTEXT CRITICAL, HEARTBEAT MAV_STATE_CRITICAL, GPS_RAW_INT NO_FIX
+— and GLOBAL_POSITION_INT stops (a frozen position is never broadcast as live: a virtual
+leader's followers then see their leader lost, not a leader standing still). Back: one INFO.
+A plant that says it stopped cleanly (usv/<id>/plant/stopped: its run is over, or Ctrl-C) is
+told at INFO and is no failsafe; the position stops all the same.
 """
 
 from __future__ import annotations
@@ -59,6 +67,46 @@ class Readiness:
                              load_errors=store.load_errors)
         v.prearm = self.prearm.failures
         self._auto_arm = cfg.arm_on_start and not v.armed
+        self._plant_gone = False  # the plant's liveliness token went away
+        self._plant_stopped = False  # ... after it said it stops cleanly
+        self._was_fresh = False  # the own state has been fresh at least once
+        self._lost = False  # the own-state source counts as lost (announced once)
+
+    @property
+    def source_lost(self) -> bool:
+        """Lost, and not by a clean stop: a failsafe for the heartbeat."""
+        return self._lost and not self._plant_stopped
+
+    def plant_alive(self, state: str) -> None:
+        """zenoh thread: the plant for this hull is "alive", "stopped" (cleanly) or "gone"."""
+        if state == "alive":
+            self._plant_gone = self._plant_stopped = False
+        elif state == "stopped":
+            self._plant_stopped = True
+        else:
+            self._plant_gone = True
+            self._announce_lost("plant lost: no own state source")
+
+    def _announce_lost(self, why: str) -> None:
+        if not self._lost:
+            self._lost = True
+            if self._plant_stopped:
+                log.info("plant stopped: no own state")
+                self.vehicle.statustext("plant stopped: no own state")
+            else:
+                log.warning("%s", why)
+                self.vehicle.statustext(why, mav.MAV_SEVERITY_CRITICAL)
+
+    def _watch_source(self, fresh: bool) -> bool:
+        """The tick's own-state freshness -> whether the source counts as lost now."""
+        if fresh and not self._plant_gone:
+            if self._lost:
+                self._lost = False
+                self.vehicle.statustext("own state back")
+            self._was_fresh = True
+        elif self._was_fresh and not fresh:
+            self._announce_lost("own state lost: state source silent")
+        return self._lost
 
     def _own_age_s(self) -> float:
         own, rx = self._own.latest()
@@ -89,6 +137,9 @@ class Readiness:
     def telemetry(self, own_msg, boot_ms: int, state_age_s: float, tau_u_n: float, logging_ok: bool):
         t = telemetry(own_msg, boot_ms, self.role.failsafe)
         fresh = own_msg is not None and state_age_s <= self.store.get("FS_STATE_TMO_S")
+        lost = self._watch_source(fresh)
+        fresh = fresh and not lost
+        t.failsafe = t.failsafe or self.source_lost
         t.fix_type = self.cfg.fix_type.mavlink if fresh else (FIX_NONE if own_msg is not None else GPS_NONE)
         t.commands, t.armed, t.logging_ok = self.role.commands, self.vehicle.armed, logging_ok
         t.throttle_pct = 100.0 * abs(tau_u_n) / self.store.get("TAU_U_MAX_N")

@@ -65,7 +65,9 @@ def sys_status(e, t, streams) -> list:
 
 
 def global_position_int(e, t, streams) -> list:
-    if t.lat_deg is None or not (-90 <= t.lat_deg <= 90 and -180 <= t.lon_deg <= 180):
+    """The position while it is live: nothing without a fresh fix (a stale one is not broadcast;
+    GPS_RAW_INT says NO_FIX meanwhile)."""
+    if t.lat_deg is None or t.fix_type < mav.GPS_FIX_TYPE_2D_FIX or not (-90 <= t.lat_deg <= 90 and -180 <= t.lon_deg <= 180):
         return []
     c, s = math.cos(t.psi_rad), math.sin(t.psi_rad)
     vn, ve = t.u_ms * c - t.v_ms * s, t.u_ms * s + t.v_ms * c

@@ -40,12 +40,25 @@ class ZenohLink:
     Writes: usv/<id>/cmd      ActuatorCommand payloads (``publish_cmd``)
             usv/<id>/status   ControllerStatus payloads (``publish_status``)
             liveliness usv/<id>/alive/<liveliness>  ("autopilot": the lockstep plant waits for it)
+    Watches: liveliness usv/<id>/alive/plant -> ``on_plant("alive" | "gone")`` (zenoh thread):
+            the plant that simulates this hull appeared or went away (killed, stopped, network
+            gone); usv/<id>/plant/stopped -> ``on_plant("stopped")``: it is a clean stop
     """
 
-    def __init__(self, sysid: int, endpoint: str, liveliness: str, on_state) -> None:
+    def __init__(self, sysid: int, endpoint: str, liveliness: str, on_state, on_plant=None) -> None:
+        import zenoh
+
         self.session = open_session(["tcp/127.0.0.1:0"], [endpoint])
         self._state_sub = self.session.declare_subscriber(
             f"usv/{sysid}/state", lambda sample: on_state(sample.payload.to_bytes()))
+        self._plant_subs = []
+        if on_plant is not None:
+            alive = zenoh.SampleKind.PUT
+            self._plant_subs = [
+                self.session.declare_subscriber(f"usv/{sysid}/plant/stopped", lambda _s: on_plant("stopped")),
+                self.session.liveliness().declare_subscriber(
+                    f"usv/{sysid}/alive/plant", lambda s: on_plant("alive" if s.kind == alive else "gone"),
+                    history=True)]
         self._cmd_pub = self.session.declare_publisher(f"usv/{sysid}/cmd")
         self._status_pub = self.session.declare_publisher(f"usv/{sysid}/status")
         self._token = self.session.liveliness().declare_token(f"usv/{sysid}/alive/{liveliness}")
@@ -57,7 +70,7 @@ class ZenohLink:
         self._status_pub.put(payload)
 
     def close(self) -> None:
-        for obj in (self._state_sub, self._token):
+        for obj in (self._state_sub, *self._plant_subs, self._token):
             try:
                 obj.undeclare()
             except Exception:  # noqa: BLE001 - shutting down anyway

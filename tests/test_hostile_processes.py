@@ -334,3 +334,72 @@ def test_a_full_log_disk_degrades_the_log_not_control(tmp_path):
                for _, _, m in McapLog(logs / "plant.mcap").messages({"usv/2/cmd_applied"})]
     after = [mode for t, mode in applied if full_ns < t < full_ns + 2_000_000_000]
     assert len(after) > 100 and CommandMode.COMMAND_MODE_STOP not in after, "commands went on after the disk filled"
+
+
+class GcsWatch(threading.Thread):
+    """A GCS on a udpin port: every HEARTBEAT state, STATUSTEXT and GLOBAL_POSITION_INT, by sysid,
+    with the wall time it arrived."""
+
+    def __init__(self, port: int) -> None:
+        super().__init__(daemon=True)
+        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255, dialect="common")
+        self.seen: list[tuple[float, int, str, object]] = []  # (wall s, sysid, type, value)
+        self.halt = threading.Event()
+
+    def run(self) -> None:
+        while not self.halt.is_set():
+            m = self.conn.recv_match(type=["HEARTBEAT", "STATUSTEXT", "GLOBAL_POSITION_INT"], blocking=True, timeout=0.2)
+            if m is None:
+                continue
+            value = {"HEARTBEAT": lambda: m.system_status, "STATUSTEXT": lambda: m.text,
+                     "GLOBAL_POSITION_INT": lambda: m.lat}[m.get_type()]()
+            self.seen.append((time.monotonic(), m.get_srcSystem(), m.get_type(), value))
+
+    def since(self, t0: float, sysid: int, kind: str) -> list:
+        return [(t, v) for t, s, k, v in list(self.seen) if t >= t0 and s == sysid and k == kind]
+
+
+def test_plant_death_is_told_to_the_gcs_and_a_virtual_leader_stops_broadcasting_a_frozen_position(tmp_path):
+    """kill -9 the real-time plant: within a second both vessels say so (STATUSTEXT CRITICAL,
+    HEARTBEAT CRITICAL) and the virtual leader's GLOBAL_POSITION_INT stops; a new plant on the
+    same port: both say their own state is back and the position flows again."""
+    from pymavlink.dialects.v20 import common as mav
+
+    zport, gcs_port, peer = free_port(), free_port(), free_port()
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    lead = write_vessel_config(tmp_path / "v1.toml", 1, "virtual-leader",
+                               [f"udpout:127.0.0.1:{gcs_port}", f"udpout:127.0.0.1:{peer}"], zport, "realtime", logs, {})
+    foll = write_vessel_config(tmp_path / "v2.toml", 2, "follower",
+                               [f"udpin:127.0.0.1:{peer}", f"udpout:127.0.0.1:{gcs_port}"], zport, "realtime", logs,
+                               {"FORM_DIST_M": 5.0, "FORM_ANG_DEG": 90.0})
+    gcs = GcsWatch(gcs_port)
+    gcs.start()
+    plant = start_plant(zport, "--scenario", "paper-line", "--mcap", str(logs / "plant.mcap"))
+    aps = [start_autopilot(lead), start_autopilot(foll)]
+    try:
+        _wait_for(lambda: len(gcs.since(0, 1, "GLOBAL_POSITION_INT")) > 20, 30, "the leader's position")
+        time.sleep(2.0)
+        killed = time.monotonic()
+        os.kill(plant.pid, signal.SIGKILL)
+        plant.wait(10)
+        time.sleep(3.0)
+        for sid in (1, 2):
+            texts = gcs.since(killed, sid, "STATUSTEXT")
+            lost = [t for t, text in texts if "lost" in text and ("plant" in text or "own state" in text)]
+            assert lost and lost[0] - killed < 1.0, (sid, texts)
+            beats = gcs.since(killed + 1.0, sid, "HEARTBEAT")
+            assert beats and all(v == mav.MAV_STATE_CRITICAL for _, v in beats), (sid, beats)
+        frozen = gcs.since(killed + 0.5, 1, "GLOBAL_POSITION_INT")
+        assert not frozen, f"{len(frozen)} frozen positions broadcast as live after the plant died"
+        back = time.monotonic()
+        plant = start_plant(zport, "--scenario", "paper-line", "--mcap", str(logs / "plant2.mcap"))
+        _wait_for(lambda: len(gcs.since(back, 1, "GLOBAL_POSITION_INT")) > 10, 30, "the position again")
+        for sid in (1, 2):  # the follower also leaves its leader-lost failsafe once the leader flows again
+            _wait_for(lambda: any("back" in text for _, text in gcs.since(back, sid, "STATUSTEXT")), 10, f"{sid} back")
+            _wait_for(lambda: gcs.since(back, sid, "HEARTBEAT")[-1][1] == mav.MAV_STATE_ACTIVE, 15, f"{sid} active")
+    finally:
+        gcs.halt.set()
+        rcs = [stop(a, signal.SIGINT)[0] for a in aps]
+        stop(plant, signal.SIGINT)
+    assert rcs == [0, 0]

@@ -12,6 +12,8 @@ Writes (zenoh):
   usv/<id>/state               VesselState at plant.state_rate_hz (leader: kinematic)
   sim/clock                    SimClock every physics tick
   usv/<id>/alive/plant         liveliness token per simulated vessel
+  usv/<id>/plant/stopped       empty, once, just before the tokens go at a clean stop (end of
+                               --duration, SIGINT): the autopilots tell a finished run from a dead plant
 Records (MCAP, every physics tick):
   usv/<id>/state, usv/<id>/cmd_applied, usv/<id>/loads, plant/tick
 
@@ -196,6 +198,11 @@ class PlantProcess:
                 **{f"rejected_{k}": v for k, v in core.rejected.items()}})
             self.rec.close()
         self.participants.close()
+        for vid in self.core.kinematic_ids + self.core.ids:  # a clean stop, not a death (autopilot readiness.py)
+            try:
+                self.session.put(f"usv/{vid}/plant/stopped", b"")
+            except Exception:  # noqa: BLE001 - shutting down anyway
+                pass
         for obj in [self.cmd_sub, *self.tokens]:
             try:
                 obj.undeclare()
