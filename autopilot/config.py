@@ -85,6 +85,11 @@ class AutopilotConfig:
     waypoints: list[tuple[float, float]] = field(default_factory=list)
     source: str = ""
 
+    @property
+    def signing_state_file(self) -> Path | None:
+        """Where the MAVLink 2 signing timestamps persist: beside the parameter file."""
+        return None if self.param_file is None else self.param_file.with_name(self.param_file.stem + ".signing.json")
+
 
 _KNOWN = {
     "vehicle": {"sysid", "role", "arm_on_start"},

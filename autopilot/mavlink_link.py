@@ -34,6 +34,7 @@ from typing import Callable
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mav
 
+from autopilot.signing_store import NEW_STREAM_WINDOW, SigningStore
 from autopilot.udp_guard import UdpinGuard, UdpinPolicy
 
 log = logging.getLogger("usv-autopilot")
@@ -50,8 +51,10 @@ def check_signature_first(mav_obj, msgbuf: bytearray, src_system: int, src_compo
     which stores the frame's timestamp for its stream *before* checking the signature (so one
     wrong-key frame with a far-future timestamp blocked every later good frame of that stream) and
     logs every bad frame at INFO. Here the signature comes first; only an authentic frame moves
-    its (link id, system, component) stream's timestamp; a replay (timestamp not newer) and a new
-    stream more than a minute behind are refused; nothing is logged (pymavlink counts them)."""
+    its (link id, system, component) stream's timestamp, in the vessel's one ``SigningStore``
+    (signing_store.py: shared by every endpoint, persisted) — or, without one, in pymavlink's
+    per-connection fields; a replay (timestamp not newer) and a new stream more than a minute
+    behind are refused; nothing is logged (pymavlink counts them)."""
     signing = mav_obj.signing
     h = hashlib.new("sha256")
     h.update(signing.secret_key)
@@ -61,8 +64,11 @@ def check_signature_first(mav_obj, msgbuf: bytearray, src_system: int, src_compo
     tlow, thigh = mav_obj.mav_sign_unpacker.unpack(msgbuf[-12:-6])
     timestamp = tlow + (thigh << 32)  # 10 us units since 2015
     stream = (msgbuf[-13], src_system, src_component)
+    store = getattr(mav_obj, "signing_store", None)
+    if store is not None:
+        return store.accept(stream, timestamp)
     last = signing.stream_timestamps.get(stream)
-    if (last is not None and timestamp <= last) or (last is None and timestamp + 6000 * 1000 < signing.timestamp):
+    if (last is not None and timestamp <= last) or (last is None and timestamp + NEW_STREAM_WINDOW < signing.timestamp):
         return False
     signing.stream_timestamps[stream] = timestamp
     signing.timestamp = max(signing.timestamp, timestamp)
@@ -86,7 +92,8 @@ def load_signing_key(path) -> bytes:
 
 class MavlinkLink:
     def __init__(self, sysid: int, endpoints: list[str], counters: Counter,
-                 signing_key_file: str | Path | None = None, udpin_policy: UdpinPolicy = UdpinPolicy()) -> None:
+                 signing_key_file: str | Path | None = None, udpin_policy: UdpinPolicy = UdpinPolicy(),
+                 signing_state_file: Path | None = None) -> None:
         self.sysid = sysid
         self.endpoints = list(endpoints)
         self.counters = counters
@@ -97,10 +104,14 @@ class MavlinkLink:
         self._send_lock = threading.Lock()
         self._stop = threading.Event()
         self._readers: list[threading.Thread] = []
+        self.signing_store: SigningStore | None = None
         if signing_key_file is not None:
             key = load_signing_key(signing_key_file)  # never logged
+            self.signing_store = SigningStore(signing_state_file)
             for c in self.conns:
                 c.setup_signing(key, sign_outgoing=True, allow_unsigned_callback=self._allow_unsigned)
+                c.mav.signing.timestamp = max(c.mav.signing.timestamp, self.signing_store.timestamp)  # never go back
+                c.mav.signing_store = self.signing_store
                 c.mav.check_signature = types.MethodType(check_signature_first, c.mav)
             log.info("MAVLink 2 signing on (key from %s)", signing_key_file)
 
@@ -154,3 +165,5 @@ class MavlinkLink:
                 r.join(timeout=1.0)
         for c in self.conns:
             c.close()
+        if self.signing_store is not None:
+            self.signing_store.save()

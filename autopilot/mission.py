@@ -17,11 +17,10 @@ from __future__ import annotations
 import enum
 import json
 import math
-import os
-import tempfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from autopilot.atomic_file import write_text_atomic
 from autopilot.control.geometry import wrap_pi
 
 MAX_ITEMS = 500
@@ -95,20 +94,9 @@ class Mission:
     def _save(self, items: tuple[MissionItem, ...]) -> None:
         if self.path is None:
             return
-        self.path.parent.mkdir(parents=True, exist_ok=True)
         doc = {"items": [{k: (None if isinstance(v, float) and not math.isfinite(v) else v)
                           for k, v in asdict(i).items()} for i in items]}
-        fd, tmp = tempfile.mkstemp(prefix=self.path.name + ".", dir=self.path.parent)
-        try:
-            with os.fdopen(fd, "w") as f:
-                f.write(json.dumps(doc, indent=1) + "\n")
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, self.path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        write_text_atomic(self.path, json.dumps(doc, indent=1) + "\n")
 
 
 def arrival_times_s(points: list[tuple[float, float]], speed_ms: float, turn_radius_m: float) -> list[float]:

@@ -27,11 +27,11 @@ import json
 import math
 import os
 import struct
-import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
+from autopilot.atomic_file import write_text_atomic
 from autopilot.control.params import PARAM_TABLE, ControllerParams, ParamError, ParamSpec
 
 MAV_PARAM_TYPE_INT32 = 6
@@ -273,21 +273,10 @@ class ParamStore:
             return
         if self._no_store_reason:
             raise OSError(self._no_store_reason)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
         plain = {k: (int(v) if isinstance(v, enum.IntEnum) else v) for k, v in values.items()}
         text = json.dumps({k: (str(v) if isinstance(v, float) and not math.isfinite(v) else v)
                            for k, v in plain.items()}, indent=1, sort_keys=True)
-        fd, tmp = tempfile.mkstemp(prefix=self.path.name + ".", dir=self.path.parent)
-        try:
-            with os.fdopen(fd, "w") as f:
-                f.write(text + "\n")
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, self.path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        write_text_atomic(self.path, text + "\n")
 
     def index_of(self, name: str) -> int:
         return [p.name for p in ALL_PARAMS].index(self.spec(name).name)

@@ -298,6 +298,70 @@ def test_signing_refuses_unsigned_commands_but_telemetry_flows(tmp_path):
     assert int(meta["counters"]["unsigned_refused"]) >= 2
 
 
+def test_a_captured_signed_param_set_is_a_replay_on_every_endpoint_and_after_a_restart(tmp_path):
+    """Issue 13: signing timestamps are one store for all of a vessel's endpoints, persisted
+    beside its parameter file (signing_store.py)."""
+    import hashlib
+    import socket
+
+    gport, peer = free_port(), free_port()
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    key = tmp_path / "key.txt"
+    key.write_text("correct horse battery staple\n")
+    cfg = write_vessel_config(tmp_path / "v7.toml", 7, "follower", [f"udpout:127.0.0.1:{gport}", f"udpin:127.0.0.1:{peer}"],
+                              free_port(), "realtime", logs, {"FORM_DIST_M": 5.0})
+    cfg.write_text(cfg.read_text().replace("[zenoh]", f'signing_key_file = "{key}"\n[zenoh]'))
+    signer = mav.MAVLink(None, 255, 190)
+    signer.signing.secret_key = hashlib.sha256(b"correct horse battery staple").digest()
+    signer.signing.sign_outgoing, signer.signing.link_id = True, 1
+    from autopilot.signing_store import now_timestamp
+
+    signer.signing.timestamp = now_timestamp()
+
+    def frame(value):
+        return bytes(signer.param_set_encode(7, 1, b"FORM_DIST_M", value, mav.MAV_PARAM_TYPE_REAL32).pack(signer))
+
+    def dist(gcs):  # an unsigned read (reads need no signature), after whatever echoes came before
+        time.sleep(0.3)
+        while gcs.recv_match(type="PARAM_VALUE", blocking=False) is not None:
+            pass
+        gcs.mav.param_request_read_send(7, 1, b"FORM_DIST_M", -1)
+        m = _recv(gcs, "PARAM_VALUE", cond=lambda m: m.param_id == "FORM_DIST_M")
+        return m.param_value if m else None
+
+    captured_6, newer_8 = frame(6.0), frame(8.0)
+    raw = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    gcs = _gcs(gport)
+    ap = start_autopilot(cfg)
+    try:
+        assert _recv(gcs, "HEARTBEAT") is not None
+        gcs.write(captured_6)
+        assert dist(gcs) == 6.0, "the signed frame, first time: accepted"
+        gcs.write(newer_8)
+        assert dist(gcs) == 8.0
+        raw.sendto(captured_6, ("127.0.0.1", peer))  # replayed to the vessel's other endpoint
+        time.sleep(0.5)
+        assert dist(gcs) == 8.0, "a replay on another endpoint is refused"
+    finally:
+        assert stop(ap, signal.SIGINT)[0] == 0
+    assert (logs / "params-7.signing.json").exists()
+    ap = start_autopilot(cfg)
+    try:
+        assert _recv(gcs, "HEARTBEAT") is not None
+        assert dist(gcs) == 8.0
+        gcs.write(captured_6)  # the same capture after a restart
+        raw.sendto(newer_8, ("127.0.0.1", peer))
+        time.sleep(0.5)
+        assert dist(gcs) == 8.0, "after a restart the capture is still a replay"
+        gcs.write(frame(9.0))
+        assert dist(gcs) == 9.0, "a fresh signed frame still passes"
+    finally:
+        assert stop(ap, signal.SIGINT)[0] == 0
+        gcs.close()
+        raw.close()
+
+
 def test_mavproxy_recognises_vessels_and_reads_their_parameters(tmp_path):
     """MAVProxy, headless, on one UDP port shared by two vehicles: both detected, all params read.
 

@@ -463,3 +463,22 @@ def test_udpin_policy_rejects_bounds_that_are_not_positive():
     for bad in ({"max_clients": 0}, {"client_timeout_s": 0.0}, {"rate_hz": float("nan")}, {"burst": 0.0}):
         with pytest.raises(ValueError, match="udpin policy"):
             UdpinPolicy(**bad)
+
+
+def test_signing_store_persists_and_survives_a_corrupt_file(tmp_path, caplog):
+    from autopilot.signing_store import NEW_STREAM_WINDOW, SigningStore
+
+    path, t0 = tmp_path / "params-7.signing.json", 50_000_000_000_000
+    a = SigningStore(path, now=t0)
+    assert a.accept((0, 255, 190), t0 + 10) and not a.accept((0, 255, 190), t0 + 10), "a replay"
+    assert a.accept((1, 255, 190), t0 + 5), "another link id is another stream"
+    a.save()
+    b = SigningStore(path, now=t0 - 10**9)  # after a restart, even with a clock that went back
+    assert b.timestamp == t0 + 10
+    assert not b.accept((0, 255, 190), t0 + 10) and not b.accept((1, 255, 190), t0 + 5)
+    assert not b.accept((0, 1, 1), t0 + 10 - NEW_STREAM_WINDOW - 1), "a new stream a minute behind"
+    assert b.accept((0, 255, 190), t0 + 11)
+    path.write_text("{not json")
+    with caplog.at_level("WARNING"):
+        c = SigningStore(path, now=t0)
+    assert "unreadable" in caplog.text and c.streams == {} and c.accept((0, 255, 190), t0 + 1)
