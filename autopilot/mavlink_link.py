@@ -92,8 +92,8 @@ def load_signing_key(path) -> bytes:
 
 class MavlinkLink:
     def __init__(self, sysid: int, endpoints: list[str], counters: Counter,
-                 signing_key_file: str | Path | None = None, udpin_policy: UdpinPolicy = UdpinPolicy(),
-                 signing_state_file: Path | None = None) -> None:
+                 signing_key_file: str | Path | None = None, signing_state_file: Path | None = None,
+                 udpin_policy: UdpinPolicy = UdpinPolicy()) -> None:
         self.sysid = sysid
         self.endpoints = list(endpoints)
         self.counters = counters

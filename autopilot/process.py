@@ -88,8 +88,7 @@ class AutopilotProcess:
         self.nav = Navigator.from_params(self.store.controller_params())  # None: NAV_ENABLE = 0
         self.counters: Counter = Counter()
         self.rec = open_recorder(cfg, self.store)  # first: a bad log dir fails before any socket or zenoh session
-        self.link = MavlinkLink(cfg.sysid, cfg.endpoints, self.counters, cfg.signing_key_file,
-                                signing_state_file=cfg.signing_state_file)
+        self.link = MavlinkLink(cfg.sysid, cfg.endpoints, self.counters, cfg.signing_key_file, cfg.signing_state_file)
         self.vehicle = MavlinkVehicle(cfg.sysid, self.store, self.link.send, on_param_change=self._on_param_change,
                                       counters=self.counters)
         self.own_input = OwnStateInput(cfg.sysid, self._clock, self.counters)

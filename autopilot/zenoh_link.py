@@ -33,6 +33,15 @@ def open_session(listen: list[str], connect: list[str] | None = None):
         raise
 
 
+def undeclare_all(objs) -> None:
+    """Undeclare subscribers, publishers and tokens while shutting down: a failure changes nothing."""
+    for obj in objs:
+        try:
+            obj.undeclare()
+        except Exception:  # noqa: BLE001 - shutting down anyway
+            pass
+
+
 class ZenohLink:
     """One vessel's zenoh endpoint (DESIGN.md, Contracts):
 
@@ -70,9 +79,5 @@ class ZenohLink:
         self._status_pub.put(payload)
 
     def close(self) -> None:
-        for obj in (self._state_sub, *self._plant_subs, self._token):
-            try:
-                obj.undeclare()
-            except Exception:  # noqa: BLE001 - shutting down anyway
-                pass
+        undeclare_all((self._state_sub, *self._plant_subs, self._token))
         self.session.close()

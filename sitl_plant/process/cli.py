@@ -38,6 +38,7 @@ from collections import deque
 
 from autopilot.console_script import add_version_flag, run
 from autopilot.msgs import SCHEMA_VERSION, Pacing, PlantTick, SimClock
+from autopilot.zenoh_link import undeclare_all
 
 from .core import PlantCore, PlantSettings
 from .participants import Participants, vessel_id_of
@@ -198,20 +199,21 @@ class PlantProcess:
                 **{f"rejected_{k}": v for k, v in core.rejected.items()}})
             self.rec.close()
         self.participants.close()
-        for vid in self.core.kinematic_ids + self.core.ids:  # a clean stop, not a death (autopilot readiness.py)
-            try:
-                self.session.put(f"usv/{vid}/plant/stopped", b"")
-            except Exception:  # noqa: BLE001 - shutting down anyway
-                pass
-        for obj in [self.cmd_sub, *self.tokens]:
-            try:
-                obj.undeclare()
-            except Exception:  # noqa: BLE001 - shutting down anyway
-                pass
+        _say_stopped(self.session, self.core.kinematic_ids + self.core.ids)
+        undeclare_all([self.cmd_sub, *self.tokens])
         self.session.close()
         log.info("stopped at tick %d (t = %.2f s): stale events %d, lockstep timeouts %d, overruns %d, "
                  "new command epochs %d, rejected %s", core.tick, core.t_s, core.stale_events, self.lockstep_timeouts,
                  self.overruns, core.new_epochs, dict(core.rejected) or "none")
+
+
+def _say_stopped(session, vessel_ids) -> None:
+    """A clean stop, not a death: usv/<id>/plant/stopped before the tokens go (autopilot readiness.py)."""
+    for vid in vessel_ids:
+        try:
+            session.put(f"usv/{vid}/plant/stopped", b"")
+        except Exception:  # noqa: BLE001 - shutting down anyway
+            pass
 
 
 def _record_measured(rec, measured, t_ns: int, wall: int) -> None:
