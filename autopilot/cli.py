@@ -19,11 +19,11 @@ import sys
 from pathlib import Path
 
 from autopilot.config import ConfigError, load
-from autopilot.console_script import add_version_flag, run
+from autopilot.console_script import Parser, add_version_flag, run
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="usv-autopilot", description=__doc__.split("\n\n")[0])
+    ap = Parser(prog="usv-autopilot", description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", help="vessel TOML file")
     ap.add_argument("--check-config", action="store_true", help="validate the configuration and exit")
     add_version_flag(ap)

@@ -25,6 +25,38 @@ class PortBusy(UserMistake):
     """A port this process must listen on is taken (often: another instance is running)."""
 
 
+class Parser(argparse.ArgumentParser):
+    """argparse with the one-line error of every other mistake: ``prog: error: <what> (prog
+    --help)``, exit 2, no usage block (subcommands inherit it through add_subparsers)."""
+
+    def error(self, message: str):
+        top = self.prog.split()[0]
+        self.exit(EXIT_USER_MISTAKE, f"{self.prog}: error: {message} (see {top} --help)\n")
+
+
+def _number(kind, low: float, inclusive: bool, what: str):
+    """An argparse ``type=`` for a finite number >= low (inclusive) or > low: a bad value is
+    argparse's one-line error naming the option, exit 2."""
+    import math
+
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {what}") from None
+        if not math.isfinite(value) or value < low or (value == low and not inclusive):
+            raise argparse.ArgumentTypeError(f"{text!r} is not {what}")
+        return value
+    parse.__name__ = what  # argparse names the type in its message
+    return parse
+
+
+positive_float = _number(float, 0.0, False, "a number > 0")
+non_negative_float = _number(float, 0.0, True, "a number >= 0")
+positive_int = _number(int, 1, True, "an integer >= 1")
+non_negative_int = _number(int, 0, True, "an integer >= 0")
+
+
 def version() -> str:
     from importlib.metadata import PackageNotFoundError
     from importlib.metadata import version as dist_version

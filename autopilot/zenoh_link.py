@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import json
 
-from autopilot.console_script import PortBusy
+from autopilot.console_script import PortBusy, UserMistake
 
 
 def zenoh_config(listen: list[str], connect: list[str] | None = None):
@@ -21,7 +21,8 @@ def zenoh_config(listen: list[str], connect: list[str] | None = None):
 
 
 def open_session(listen: list[str], connect: list[str] | None = None):
-    """A zenoh session; a listen endpoint already taken (another instance running) is PortBusy."""
+    """A zenoh session; a listen endpoint already taken (another instance running) is PortBusy,
+    an endpoint that is not <protocol>/<address> a UserMistake naming it."""
     import zenoh
 
     try:
@@ -30,6 +31,9 @@ def open_session(listen: list[str], connect: list[str] | None = None):
         if "Address already in use" in str(exc):
             raise PortBusy(f"zenoh cannot listen on {', '.join(listen)}: address already in use "
                            "(another swarm or plant on this port? usv-swarm -I N offsets every port)") from exc
+        if "Endpoints must be of the form" in str(exc):
+            raise UserMistake(f"zenoh endpoint not like tcp/HOST:PORT: {', '.join([*listen, *(connect or [])])}") \
+                from exc
         raise
 
 

@@ -25,7 +25,7 @@ import sys
 import time
 from pathlib import Path
 
-from autopilot.console_script import PortBusy, add_version_flag, run
+from autopilot.console_script import Parser, PortBusy, add_version_flag, run
 
 os.environ.setdefault("MAVLINK20", "1")
 
@@ -253,7 +253,7 @@ def cmd_report(a) -> int:
 def _global_options(with_defaults: bool) -> argparse.ArgumentParser:
     """--port and --timeout, accepted before and after the subcommand (``usv-gcs status --port N``,
     as usv-swarm prints it): after it, only a value actually given overrides the one before."""
-    g = argparse.ArgumentParser(add_help=False)
+    g = Parser(add_help=False)
 
     def default(value):
         return value if with_defaults else argparse.SUPPRESS
@@ -264,7 +264,7 @@ def _global_options(with_defaults: bool) -> argparse.ArgumentParser:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="usv-gcs", description=__doc__.split("\n\n")[0], parents=[_global_options(True)])
+    ap = Parser(prog="usv-gcs", description=__doc__.split("\n\n")[0], parents=[_global_options(True)])
     add_version_flag(ap)
     sub = ap.add_subparsers(dest="cmd", required=True)
     after = [_global_options(False)]

@@ -41,7 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
-from autopilot.console_script import add_version_flag, run
+from autopilot.console_script import Parser, add_version_flag, non_negative_int, positive_float, positive_int, run
 from gcs_tools.swarm_instance import Home, InstancePorts, extra_outputs, parameter_dir
 from gcs_tools.swarm_onboard import controller_params, leader_link_params, proxy_argv, proxy_port
 
@@ -183,12 +183,12 @@ def summary_table(log_dir: Path, scenario: str) -> tuple[str, dict, bool]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="usv-swarm", description=__doc__.split("\n\n")[0])
+    ap = Parser(prog="usv-swarm", description=__doc__.split("\n\n")[0])
     add_version_flag(ap)
     ap.add_argument("--scenario", default="paper-line")
-    ap.add_argument("-n", "--count", "--followers", dest="followers", type=int, default=None, metavar="N",
+    ap.add_argument("-n", "--count", "--followers", dest="followers", type=positive_int, default=None, metavar="N",
                     help="number of followers (default: the scenario's)")
-    ap.add_argument("-I", "--instance", type=int, default=0, metavar="N",
+    ap.add_argument("-I", "--instance", type=non_negative_int, default=0, metavar="N",
                     help="instance number: every port + 10 I (peers + 100 I), so swarms never cross")
     ap.add_argument("--out", action="append", default=[], metavar="URL",
                     help="extra MAVLink output of every vessel, e.g. udp:127.0.0.1:14551 (repeatable)")
@@ -201,8 +201,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--leader-link", default=None, metavar="SPEC",
                     help="real time: impair the leader's MAVLink link to each follower, e.g. "
                          "loss=0.1,latency_ms=100,rate_hz=5[,burst=2][,seed=12]")
-    ap.add_argument("--speedup", type=float, default=1.0, help="real time: sim seconds per wall second")
-    ap.add_argument("--duration", type=float, default=None, help="sim seconds (default: until Ctrl-C)")
+    ap.add_argument("--speedup", type=positive_float, default=1.0, help="real time: sim seconds per wall second")
+    ap.add_argument("--duration", type=positive_float, default=None, help="sim seconds (default: until Ctrl-C)")
     ap.add_argument("--log-dir", default=None, help="default logs/<timestamp>/")
     ap.add_argument("--gcs-port", type=int, default=14550, help="instance 0's GCS port")
     ap.add_argument("--zenoh-port", type=int, default=7447, help="instance 0's zenoh port")

@@ -110,3 +110,20 @@ def test_swarm_on_a_busy_instance_stops_before_starting_anything(tmp_path):
                  "--duration", "1")
     _one_line_mistake(p, f"zenoh (TCP) port {zport} is in use", "-I N")
     assert not (tmp_path / "r").exists() and "ready" not in p.stdout
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["usv-plant", "--scenario", "paper-line", "--zenoh", "garbage", "--duration", "1"], ["zenoh endpoint", "garbage"]),
+    (["usv-plant", "--scenario", "paper-line", "--wait-autopilots", "-3"], ["--wait-autopilots", "-3"]),
+    (["usv-plant", "--scenario", "paper-line", "--speedup", "nan"], ["--speedup", "nan"]),
+    (["usv-plant", "--scenario", "paper-line", "--log-level", "loud"], ["--log-level"]),
+    (["usv-sim", "robustness", "--poses", "-5", "--out", "{tmp}/r"], ["--poses", "-5"]),
+    (["usv-sim", "run", "paper-line", "--out", "/proc/usv-nope"], ["/proc/usv-nope"]),
+    (["usv-swarm", "-n", "0", "--log-dir", "{tmp}/s"], ["--count", "'0'"]),
+    (["usv-swarm", "--speedup", "inf", "--log-dir", "{tmp}/s"], ["--speedup", "inf"]),
+])
+def test_bad_numbers_and_endpoints_are_one_line_naming_the_field(tmp_path, argv, words):
+    """Issue 13: one validation path, every bad field -> exit 2 and one line naming it, nothing run."""
+    p = _run(argv[0], *[a.replace("{tmp}", str(tmp_path)) for a in argv[1:]])
+    _one_line_mistake(p, *words)
+    assert not (tmp_path / "r").exists() and not (tmp_path / "s").exists(), "nothing was started or written"

@@ -36,7 +36,7 @@ import threading
 import time
 from collections import deque
 
-from autopilot.console_script import add_version_flag, run
+from autopilot.console_script import Parser, add_version_flag, non_negative_int, positive_float, run
 from autopilot.msgs import SCHEMA_VERSION, Pacing, PlantTick, SimClock
 from autopilot.zenoh_link import undeclare_all
 
@@ -224,7 +224,7 @@ def _record_measured(rec, measured, t_ns: int, wall: int) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="usv-plant", description=__doc__.split("\n\n")[0])
+    ap = Parser(prog="usv-plant", description=__doc__.split("\n\n")[0])
     add_version_flag(ap)
     ap.add_argument("--scenario", required=True, help="built-in name or TOML file")
     ap.add_argument("--preset", default=None, help="preset table of the scenario (default: practical, when present)")
@@ -232,12 +232,14 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--zenoh", default=DEFAULT_ENDPOINT, help=f"endpoint to listen on (default {DEFAULT_ENDPOINT})")
     ap.add_argument("--connect", action="append", default=[], help="zenoh endpoint to connect to (repeatable)")
     ap.add_argument("--pacing", choices=("realtime", "lockstep"), default="realtime")
-    ap.add_argument("--speedup", type=float, default=1.0, help="realtime: sim seconds per wall second")
-    ap.add_argument("--duration", type=float, default=None, help="sim seconds to run (default: until SIGINT)")
+    ap.add_argument("--speedup", type=positive_float, default=1.0, help="realtime: sim seconds per wall second")
+    ap.add_argument("--duration", type=positive_float, default=None, help="sim seconds to run (default: until SIGINT)")
     ap.add_argument("--mcap", default=None, help="record every physics tick to this MCAP file")
-    ap.add_argument("--wait-autopilots", type=int, default=0, help="before tick 0, wait for N live autopilots")
-    ap.add_argument("--wait-timeout", type=float, default=30.0)
-    ap.add_argument("--log-level", default="INFO")
+    ap.add_argument("--wait-autopilots", type=non_negative_int, default=0,
+                    help="before tick 0, wait for N live autopilots")
+    ap.add_argument("--wait-timeout", type=positive_float, default=30.0)
+    ap.add_argument("--log-level", default="INFO", type=str.upper,
+                    choices=("DEBUG", "INFO", "WARNING", "ERROR", "CRITICAL"))
     return ap
 
 
@@ -247,11 +249,8 @@ def main(argv: list[str] | None = None) -> int:
 
 def _main(argv: list[str] | None) -> int:
     args = build_parser().parse_args(argv)
-    logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr,
+    logging.basicConfig(level=args.log_level, stream=sys.stderr,
                         format="%(asctime)s %(name)s %(levelname)s %(message)s")
-    if not (args.speedup > 0):
-        print("usv-plant: error: --speedup must be > 0", file=sys.stderr)
-        return 2
     try:
         from sitl_plant.scenario import load_document
 

@@ -14,7 +14,6 @@ wall clock's, so ``usv-swarm --leader-link`` refuses ``--lockstep``.
 
 from __future__ import annotations
 
-import argparse
 import heapq
 import signal
 import socket
@@ -25,6 +24,7 @@ from collections import Counter
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
 
+from autopilot.console_script import Parser
 from sitl_plant.impairments import ImpairmentError, LeaderLinkImpairment
 from sitl_plant.physics.radio import GilbertElliott
 
@@ -115,7 +115,7 @@ def _addr(text: str) -> tuple[str, int]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="usv-link-proxy", description=__doc__.split("\n\n")[0])
+    ap = Parser(prog="usv-link-proxy", description=__doc__.split("\n\n")[0])
     ap.add_argument("--listen", required=True, help="HOST:PORT the leader sends to")
     ap.add_argument("--to", required=True, help="HOST:PORT of the follower's udpin")
     ap.add_argument("--leader", type=int, required=True, help="the leader's MAVLink sysid")

@@ -14,9 +14,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
+from pathlib import Path
 
-from autopilot.console_script import add_version_flag, run
+from autopilot.console_script import Parser, UserMistake, add_version_flag, positive_int, run
 from sitl_plant.scenario import ScenarioError, builtin_names, load_document
 
 
@@ -85,7 +87,7 @@ def cmd_params(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="usv-sim", description=__doc__.split("\n\n")[0])
+    ap = Parser(prog="usv-sim", description=__doc__.split("\n\n")[0])
     add_version_flag(ap)
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="simulate one scenario")
@@ -98,20 +100,26 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(fn=cmd_run)
     p = sub.add_parser("reproduce", help="the paper's scenarios x controllers, sweeps, batch -> REPORT.md")
     p.add_argument("--out", required=True)
-    p.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
+    p.add_argument("--jobs", type=positive_int, default=None, help="worker processes (default: all cores)")
     p.add_argument("--quick", action="store_true", help="shorter runs and fewer sweep points (smoke test)")
     p.add_argument("--robustness", action="store_true", help="also the robustness envelope (section 7; long)")
     p.set_defaults(fn=cmd_reproduce)
     b = sub.add_parser("robustness", help="success rate and errors under impairments, random poses -> ROBUSTNESS.md")
     b.add_argument("--out", required=True)
-    b.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
+    b.add_argument("--jobs", type=positive_int, default=None, help="worker processes (default: all cores)")
     b.add_argument("--quick", action="store_true", help="2 poses per cell, 40 s runs (smoke test)")
     b.add_argument("--cells", default=None, help="comma-separated cells (default: all; see robustness_cells.py)")
-    b.add_argument("--poses", type=int, default=None, help="random poses per cell and scenario (default 50; quick 2)")
+    b.add_argument("--poses", type=positive_int, default=None, help="random poses per cell and scenario (default 50; quick 2)")
     b.set_defaults(fn=cmd_robustness)
     sub.add_parser("list", help="built-in scenarios").set_defaults(fn=cmd_list)
     sub.add_parser("params", help="controller parameter table").set_defaults(fn=cmd_params)
     return ap
+
+
+def _writable_dir(path: Path) -> None:
+    path.mkdir(parents=True, exist_ok=True)  # FileNotFoundError / PermissionError: one line, exit 2
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise UserMistake(f"--out {path}: not writable")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -120,6 +128,8 @@ def main(argv: list[str] | None = None) -> int:
 
 def _main(argv: list[str] | None) -> int:
     args = build_parser().parse_args(argv)
+    if getattr(args, "out", None):  # before any run: an output folder it cannot write is a mistake now
+        _writable_dir(Path(args.out))
     try:
         return args.fn(args)
     except ScenarioError as exc:
