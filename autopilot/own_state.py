@@ -1,6 +1,8 @@
 """The vessel's own state as the autopilot receives it (usv/<id>/state, from the plant or the
 boat's drivers): decoded, checked, the latest kept with its receive time.
 
+``on_sample`` takes the zenoh sample: one whose typed envelope is not a VesselState
+(zenoh_link.payload_encoding) is counted in ``rejected`` and rejected_wrong_type and never decoded.
 A payload that does not parse is counted in ``rejected``; one with the wrong schema version or
 vessel id, or a non-finite pose or velocity, is counted there and in the vehicle's
 ``rejected_input`` (SYS_STATUS). ``event`` is set on every accepted state (the lockstep pacer
@@ -29,6 +31,17 @@ class OwnStateInput:
         self.rx_s = -math.inf  # clock() when msg arrived
         self.rejected = 0
         self.event = threading.Event()
+        from autopilot.zenoh_link import payload_encoding
+
+        self._encoding = payload_encoding("VesselState")
+
+    def on_sample(self, sample) -> None:
+        if sample.encoding != self._encoding:
+            self.rejected += 1
+            self._counters["rejected_input"] += 1
+            self._counters["rejected_wrong_type"] += 1
+            return
+        self.on_payload(sample.payload.to_bytes())
 
     def on_payload(self, payload: bytes) -> None:
         try:

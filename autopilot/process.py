@@ -99,7 +99,7 @@ class AutopilotProcess:
         self.ready = Readiness(cfg, self.store, self.vehicle, self.role, self.own_input, self.leader_input,
                                self._clock, self._now)
         self.rec.on_fail = self.ready.recording_failed
-        self.zenoh = ZenohLink(cfg.sysid, cfg.zenoh_endpoint, self.role.liveliness, self.own_input.on_payload,
+        self.zenoh = ZenohLink(cfg.sysid, cfg.zenoh_endpoint, self.role.liveliness, self.own_input.on_sample,
                                on_plant=self.ready.plant_alive)
         self.seq, self.epoch = 0, new_epoch()  # commands: order within this start's epoch
         self.t_start = time.monotonic()

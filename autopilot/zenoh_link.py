@@ -3,6 +3,7 @@ multicast scouting off; DESIGN.md, Contracts) and the autopilot's endpoint, ``Ze
 
 from __future__ import annotations
 
+import functools
 import json
 
 from autopilot.console_script import PortBusy, UserMistake
@@ -18,6 +19,20 @@ def zenoh_config(listen: list[str], connect: list[str] | None = None):
     if connect:
         c.insert_json5("connect/endpoints", json.dumps(list(connect)))
     return c
+
+
+@functools.cache
+def payload_encoding(message: str):
+    """The typed envelope of every usv payload (issue 13): the zenoh encoding
+    ``application/protobuf;usv.v<SCHEMA_VERSION>.<Message>`` is declared on each publisher (no
+    per-message cost) and checked by every reader before it decodes, so a message of another type
+    on a key (an ActuatorCommand on usv/<id>/state parses as a VesselState: protobuf is lenient)
+    is rejected as wrong_type, never taken for what the key promises."""
+    import zenoh
+
+    from autopilot.msgs import SCHEMA_VERSION
+
+    return zenoh.Encoding.APPLICATION_PROTOBUF.with_schema(f"usv.v{SCHEMA_VERSION}.{message}")
 
 
 def open_session(listen: list[str], connect: list[str] | None = None):
@@ -49,7 +64,8 @@ def undeclare_all(objs) -> None:
 class ZenohLink:
     """One vessel's zenoh endpoint (DESIGN.md, Contracts):
 
-    Reads:  usv/<id>/state    own VesselState payloads -> ``on_state(payload: bytes)`` (zenoh thread)
+    Reads:  usv/<id>/state    own VesselState samples -> ``on_state(sample)`` (zenoh thread; the
+                              reader checks the typed envelope, ``payload_encoding``)
     Writes: usv/<id>/cmd      ActuatorCommand payloads (``publish_cmd``)
             usv/<id>/status   ControllerStatus payloads (``publish_status``)
             liveliness usv/<id>/alive/<liveliness>  ("autopilot": the lockstep plant waits for it)
@@ -63,7 +79,7 @@ class ZenohLink:
 
         self.session = open_session(["tcp/127.0.0.1:0"], [endpoint])
         self._state_sub = self.session.declare_subscriber(
-            f"usv/{sysid}/state", lambda sample: on_state(sample.payload.to_bytes()))
+            f"usv/{sysid}/state", on_state)
         self._plant_subs = []
         if on_plant is not None:
             alive = zenoh.SampleKind.PUT
@@ -72,8 +88,9 @@ class ZenohLink:
                 self.session.liveliness().declare_subscriber(
                     f"usv/{sysid}/alive/plant", lambda s: on_plant("alive" if s.kind == alive else "gone"),
                     history=True)]
-        self._cmd_pub = self.session.declare_publisher(f"usv/{sysid}/cmd")
-        self._status_pub = self.session.declare_publisher(f"usv/{sysid}/status")
+        self._cmd_pub = self.session.declare_publisher(f"usv/{sysid}/cmd", encoding=payload_encoding("ActuatorCommand"))
+        self._status_pub = self.session.declare_publisher(f"usv/{sysid}/status",
+                                                          encoding=payload_encoding("ControllerStatus"))
         self._token = self.session.liveliness().declare_token(f"usv/{sysid}/alive/{liveliness}")
 
     def publish_cmd(self, payload: bytes) -> None:

@@ -403,3 +403,49 @@ def test_plant_death_is_told_to_the_gcs_and_a_virtual_leader_stops_broadcasting_
         rcs = [stop(a, signal.SIGINT)[0] for a in aps]
         stop(plant, signal.SIGINT)
     assert rcs == [0, 0]
+
+
+def test_a_payload_of_another_type_on_the_state_key_is_never_taken_as_own_state(tmp_path):
+    """Issue 13: a well-formed VesselState 5 km away, published on usv/2/state without the typed
+    envelope or typed as an ActuatorCommand, is rejected as wrong_type; the follower's recorded own
+    state stays the plant's, and it keeps its slot."""
+    from autopilot.msgs import SCHEMA_VERSION, VesselState
+    from autopilot.zenoh_link import payload_encoding
+    from gcs_tools.mcap_files import McapLog
+    from plantproc import zenoh_session
+
+    zport, peer = free_port(), free_port()
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    lead = write_vessel_config(tmp_path / "v1.toml", 1, "virtual-leader", [f"udpout:127.0.0.1:{peer}"], zport,
+                               "realtime", logs, {})
+    foll = write_vessel_config(tmp_path / "v2.toml", 2, "follower", [f"udpin:127.0.0.1:{peer}"], zport, "realtime",
+                               logs, {"FORM_DIST_M": 5.0, "FORM_ANG_DEG": 90.0})
+    plant = start_plant(zport, "--scenario", "paper-line", "--mcap", str(logs / "plant.mcap"))
+    aps = [start_autopilot(lead), start_autopilot(foll)]
+    forged = VesselState(schema_version=SCHEMA_VERSION, vessel_id=2, stamp_ns=1, seq=1, tick=1, x_n_m=5000.0,
+                         y_e_m=5000.0, psi_rad=0.0, u_ms=0.0).SerializeToString()
+    s = zenoh_session(zport)
+    sent = 0
+    try:
+        pubs = [s.declare_publisher("usv/2/state"),
+                s.declare_publisher("usv/2/state", encoding=payload_encoding("ActuatorCommand"))]
+        _wait_for(lambda: (logs / "autopilot-2.mcap").exists(), 30, "the follower logs")
+        end = time.monotonic() + 12.0
+        while time.monotonic() < end:
+            for p in pubs:
+                p.put(forged)
+                sent += 1
+            time.sleep(0.01)
+    finally:
+        s.close()
+        rcs = [stop(a, signal.SIGINT)[0] for a in aps]
+        stop(plant, signal.SIGINT)
+    assert rcs == [0, 0]
+    from autopilot.msgs import VesselState as VS
+
+    lg = McapLog(logs / "autopilot-2.mcap")
+    xs = [VS.FromString(m.data).x_n_m for _, _, m in lg.messages({"usv/2/state_in"})]
+    assert len(xs) > 300 and max(abs(x) for x in xs) < 1000.0, "every own state used came from the plant"
+    counters = lg.metadata["counters"]
+    assert int(counters["rejected_wrong_type"]) >= 0.9 * sent, (counters, sent)

@@ -151,8 +151,13 @@ def test_garbage_commands_counted_no_crash_pace_held(tmp_path):
     rng = np.random.default_rng(7)
     try:
         time.sleep(0.5)
-        pub2 = s.declare_publisher("usv/2/cmd")
-        pub9 = s.declare_publisher("usv/9/cmd")
+        from autopilot.zenoh_link import payload_encoding
+
+        typed = payload_encoding("ActuatorCommand")
+        pub2 = s.declare_publisher("usv/2/cmd", encoding=typed)
+        pub9 = s.declare_publisher("usv/9/cmd", encoding=typed)
+        untyped = s.declare_publisher("usv/2/cmd")  # a good command without its typed envelope ...
+        mistyped = s.declare_publisher("usv/2/cmd", encoding=payload_encoding("VesselState"))  # ... or another type
         good = dict(schema_version=SCHEMA_VERSION, vessel_id=2, tau_u_n=1e4, tau_r_nm=0.0)
         bad = {
             "parse": [bytes(rng.integers(0, 256, 40, dtype=np.uint8)) + b"\xff\xff\xff" for _ in range(20)],
@@ -166,6 +171,9 @@ def test_garbage_commands_counted_no_crash_pace_held(tmp_path):
             for p in payloads:
                 pub2.put(p)
                 time.sleep(0.005)
+        for i in range(3):
+            untyped.put(ActuatorCommand(**{**good, "tau_u_n": 5e4}, seq=600 + i).SerializeToString())
+            mistyped.put(ActuatorCommand(**{**good, "tau_u_n": 5e4}, seq=700 + i).SerializeToString())
         pub9.put(ActuatorCommand(**{**good, "vessel_id": 9}, seq=1).SerializeToString())
         pub2.put(ActuatorCommand(**good, seq=1000).SerializeToString())
         pub2.put(ActuatorCommand(**good, seq=999).SerializeToString())  # out of order
@@ -187,6 +195,7 @@ def test_garbage_commands_counted_no_crash_pace_held(tmp_path):
             assert got == len(payloads), (reason, got, counters)
     assert int(counters["rejected_unknown_vessel"]) == 1
     assert int(counters["rejected_out_of_order"]) == 1
+    assert int(counters["rejected_wrong_type"]) == 6, "an untyped or mistyped sample is never decoded"
     assert "dropped command on usv/2/cmd: non_finite" in err
     msgs, _ = read_mcap(mcap)
     applied = [ActuatorCommand.FromString(d) for t, _, d in msgs if t == "usv/2/cmd_applied"]

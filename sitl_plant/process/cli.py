@@ -4,6 +4,8 @@
               [--connect ENDPOINT ...] [--pacing realtime|lockstep] [--speedup X]
               [--duration S] [--mcap FILE] [--wait-autopilots N] [--wait-timeout S]
 
+Every payload travels in the typed envelope application/protobuf;usv.v1.<Message> (zenoh encoding,
+autopilot/zenoh_link.py payload_encoding); a sample of another type is rejected as wrong_type.
 Reads (zenoh):
   usv/<id>/cmd                 ActuatorCommand, per dynamic vessel (validated, held, timed out)
   usv/*/alive/autopilot        liveliness of the autopilots (lockstep waits for these)
@@ -38,7 +40,7 @@ from collections import deque
 
 from autopilot.console_script import Parser, add_version_flag, non_negative_int, positive_float, run
 from autopilot.msgs import SCHEMA_VERSION, Pacing, PlantTick, SimClock
-from autopilot.zenoh_link import undeclare_all
+from autopilot.zenoh_link import payload_encoding, undeclare_all
 
 from .core import PlantCore, PlantSettings
 from .participants import Participants, vessel_id_of
@@ -61,9 +63,11 @@ class PlantProcess:
         self.session = open_session([args.zenoh], args.connect)
         self.tokens = [self.session.liveliness().declare_token(f"usv/{vid}/alive/plant")
                        for vid in self.core.kinematic_ids + self.core.ids]
-        self.state_pubs = {vid: self.session.declare_publisher(f"usv/{vid}/state")
+        self.state_pubs = {vid: self.session.declare_publisher(f"usv/{vid}/state",
+                                                               encoding=payload_encoding("VesselState"))
                            for vid in self.core.kinematic_ids + self.core.ids}
-        self.clock_pub = self.session.declare_publisher("sim/clock")
+        self.clock_pub = self.session.declare_publisher("sim/clock", encoding=payload_encoding("SimClock"))
+        self._cmd_encoding = payload_encoding("ActuatorCommand")
         self.cmd_sub = self.session.declare_subscriber("usv/*/cmd", self._on_cmd)
         self.participants = Participants(self.session, self.core.ids, self.core.kinematic_ids, self.wake)
         from autopilot.recorder import McapRecorder
@@ -76,8 +80,9 @@ class PlantProcess:
         self.overruns = 0
 
     # zenoh callbacks (zenoh threads): only enqueue
-    def _on_cmd(self, sample) -> None:
-        self.inbox.append((str(sample.key_expr), sample.payload.to_bytes()))
+    def _on_cmd(self, sample) -> None:  # another type on the key: rejected as wrong_type, not decoded
+        typed = sample.encoding == self._cmd_encoding
+        self.inbox.append((str(sample.key_expr), sample.payload.to_bytes() if typed else None))
         self.wake.set()
 
     def _drain(self) -> None:

@@ -32,7 +32,8 @@ from sitl_plant.scenario import Scenario
 MAX_ABS_TAU_U_N = 1e9
 MAX_ABS_TAU_R_NM = 1e13
 
-REJECT_REASONS = ("parse", "schema_version", "wrong_id", "unknown_vessel", "non_finite", "out_of_range", "out_of_order")
+REJECT_REASONS = ("wrong_type", "parse", "schema_version", "wrong_id", "unknown_vessel", "non_finite", "out_of_range",
+                  "out_of_order")
 
 
 @dataclass(frozen=True)
@@ -101,9 +102,10 @@ class PlantCore:
         return self.tick * self.h_s
 
     # --- commands ------------------------------------------------------------------------
-    def submit(self, key_vessel_id: int | None, payload: bytes) -> str | None:
-        """Validate and hold one command; returns the reject reason, or None if accepted."""
-        reason = self._validate(key_vessel_id, payload)
+    def submit(self, key_vessel_id: int | None, payload: bytes | None) -> str | None:
+        """Validate and hold one command (None: the sample's typed envelope was not an
+        ActuatorCommand); returns the reject reason, or None if accepted."""
+        reason = "wrong_type" if payload is None else self._validate(key_vessel_id, payload)
         if reason is not None:
             self.rejected[reason] += 1
         return reason

@@ -29,7 +29,9 @@ def main() -> int:
     stop = threading.Event()
     signal.signal(signal.SIGINT, lambda *_: stop.set())
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    pub = s.declare_publisher(f"usv/{a.id}/cmd")
+    from autopilot.zenoh_link import payload_encoding
+
+    pub = s.declare_publisher(f"usv/{a.id}/cmd", encoding=payload_encoding("ActuatorCommand"))
     seq = [0]
 
     def send(tick: int, stamp_ns: int) -> None:
