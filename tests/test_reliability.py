@@ -102,3 +102,84 @@ def test_a_signed_follower_under_100k_fuzzed_frames_stays_safe_and_returns_to_it
     assert counters.get("unsigned_refused", 0) > 100, counters  # unsigned PARAM_SET / COMMAND_* / SET_MODE ...
     assert counters.get("dropped_wrong_target", 0) > 100, counters
     print(f"{sent} frames in {(fuzz_end - fuzz_start) * 1e-9:.1f} s; counters {counters}")
+
+
+def _garbage_on_every_key(port: int, seconds: float, rng) -> int:
+    """Random bytes, in the right typed envelope and in none, on every key the swarm uses."""
+    from autopilot.zenoh_link import payload_encoding
+    from plantproc import zenoh_session
+
+    keys = {"usv/2/state": "VesselState", "usv/1/state": "VesselState", "usv/2/cmd": "ActuatorCommand",
+            "usv/1/cmd": "ActuatorCommand", "usv/2/status": "ControllerStatus", "sim/clock": "SimClock"}
+    s = zenoh_session(port)
+    pubs = [s.declare_publisher(k, encoding=payload_encoding(t)) for k, t in keys.items()]
+    pubs += [s.declare_publisher(k) for k in keys]
+    sent, end = 0, time.monotonic() + seconds
+    try:
+        while time.monotonic() < end:
+            for p in pubs:
+                p.put(bytes(rng.integers(0, 256, int(rng.integers(0, 120)), dtype=np.uint8)))
+                sent += 1
+            time.sleep(0.01)
+    finally:
+        s.close()
+    return sent
+
+
+def _failsafe_spans(status, t0_ns: int, t1_ns: int) -> list[float]:
+    """Wall times (s after t0) of the status ticks with failsafe set, between t0 and t1."""
+    return [(t - t0_ns) * 1e-9 for t, s in status if t0_ns <= t <= t1_ns and s.failsafe]
+
+
+def test_zenoh_garbage_on_every_key_and_frozen_processes_fail_safe_and_recover(tmp_path):
+    """Random payloads on every key, typed and untyped; then the leader and then the plant frozen
+    (SIGSTOP) for 2 s: the follower enters its leader-lost failsafe within FS_LEAD_TMO_S (+ one
+    telemetry period), leaves it on its own after SIGCONT, and ends in its slot."""
+    from autopilot.msgs import ActuatorCommand, ControllerStatus
+    from gcs_tools.mcap_files import McapLog
+
+    zport, peer = free_port(), free_port()
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    lead = write_vessel_config(tmp_path / "v1.toml", 1, "virtual-leader", [f"udpout:127.0.0.1:{peer}"], zport,
+                               "realtime", logs, {})
+    foll = write_vessel_config(tmp_path / "v2.toml", 2, "follower", [f"udpin:127.0.0.1:{peer}"], zport, "realtime",
+                               logs, {"FORM_DIST_M": SLOT_M, "FORM_ANG_DEG": 90.0})
+    plant = start_plant(zport, "--scenario", "paper-line", "--mcap", str(logs / "plant.mcap"))
+    aps = [start_autopilot(lead), start_autopilot(foll)]
+    marks = {}
+    try:
+        time.sleep(6.0)
+        sent = _garbage_on_every_key(zport, 6.0, np.random.default_rng(5))
+        time.sleep(4.0)
+        for name, proc in (("leader", aps[0]), ("plant", plant)):
+            marks[name] = time.time_ns()
+            os.kill(proc.pid, signal.SIGSTOP)
+            time.sleep(2.0)
+            os.kill(proc.pid, signal.SIGCONT)
+            marks[name + "_cont"] = time.time_ns()
+            time.sleep(6.0)
+        time.sleep(RECOVERY_S - 12.0)
+        assert all(p.poll() is None for p in (plant, *aps))
+    finally:
+        rcs = [stop(a, signal.SIGINT)[0] for a in aps]
+        stop(plant, signal.SIGINT)
+    assert rcs == [0, 0]
+    lg = McapLog(logs / "autopilot-2.mcap")
+    cmds = [ActuatorCommand.FromString(m.data) for _, _, m in lg.messages({"usv/2/cmd"})]
+    assert cmds and all(math.isfinite(c.tau_u_n) and math.isfinite(c.tau_r_nm) for c in cmds)
+    status = [(m.log_time, ControllerStatus.FromString(m.data)) for _, _, m in lg.messages({"usv/2/status"})]
+    on = _failsafe_spans(status, marks["leader"], marks["leader_cont"])
+    assert on and on[0] <= 1.0 + 0.2, f"leader-lost failsafe within FS_LEAD_TMO_S (1 s) + 0.2 s: {on[:1]}"
+    after = _failsafe_spans(status, marks["leader_cont"] + 3_000_000_000, marks["plant"])
+    assert not after, "left on its own within 3 s of the leader's return"
+    last = [s for t, s in status if t > status[-1][0] - 3e9]
+    err = max(abs(s.dist_m - SLOT_M) for s in last)
+    assert err < BACK_IN_SLOT_M and not any(s.failsafe for s in last), f"back in the slot: |e| {err:.3f} m"
+    counters = {k: int(v) for k, v in lg.metadata["counters"].items()}
+    plant_counters = McapLog(logs / "plant.mcap")
+    list(plant_counters.messages({"plant/tick"}))
+    pc = plant_counters.metadata["counters"]
+    assert int(pc.get("rejected_wrong_type", 0)) > 0 and int(pc.get("rejected_parse", 0)) > 0, pc
+    assert counters.get("rejected_wrong_type", 0) > 0 and counters.get("rejected_state", 0) > 0, counters
+    print(f"{sent} zenoh payloads; follower counters {counters}; plant {dict(pc)}")
