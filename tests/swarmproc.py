@@ -91,3 +91,19 @@ def follower_log_metrics(path: Path, vid: int, dist_d: float, angle_d: float) ->
     series = {"t": t, "dist": dist, "state": state, "tau": tau, "mode": np.array([cmd[k].mode if k in cmd else 0 for k in ticks]),
               "leader_age_s": np.array([st[k].leader_age_ns * 1e-9 for k in ticks])}
     return vessel_metrics(t[ok], dist[ok], ang[ok], dist_d, angle_d, state[ok], tau[ok]), series
+
+
+def leader_and_follower(tmp_path: Path, pacing: str = "realtime", gcs_port: int | None = None, slot_m: float = 5.0,
+                        follower_endpoints: tuple[str, ...] = ()) -> tuple[int, int, Path, Path, Path]:
+    """A virtual leader (sysid 1) and a follower (2) in its slot (slot_m, 90 deg), written to
+    tmp_path: the leader's telemetry goes to the follower's udpin "peer" port (and both send to
+    gcs_port when given). Returns (zenoh port, peer port, log dir, leader file, follower file)."""
+    zport, peer = free_port(), free_port()
+    logs = tmp_path / "logs"
+    logs.mkdir(exist_ok=True)
+    gcs = [f"udpout:127.0.0.1:{gcs_port}"] if gcs_port else []
+    lead = write_vessel_config(tmp_path / "v1.toml", 1, "virtual-leader", [*gcs, f"udpout:127.0.0.1:{peer}"], zport,
+                               pacing, logs, {})
+    foll = write_vessel_config(tmp_path / "v2.toml", 2, "follower", [f"udpin:127.0.0.1:{peer}", *gcs, *follower_endpoints],
+                               zport, pacing, logs, {"FORM_DIST_M": slot_m, "FORM_ANG_DEG": 90.0})
+    return zport, peer, logs, lead, foll

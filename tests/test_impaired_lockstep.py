@@ -13,7 +13,7 @@ from autopilot.msgs import ActuatorCommand, VesselState
 from plantproc import start_plant, stop
 from sitl_plant.scenario import resolve
 from sitl_plant.study.simulator import simulate
-from swarmproc import line_formation, start_autopilot, write_vessel_config
+from swarmproc import line_formation, start_autopilot
 
 DURATION_S = 30.0
 IMPAIRED = ["impairments.own_state.enabled=true", "impairments.thrusters.enabled=true",

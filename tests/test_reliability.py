@@ -15,7 +15,7 @@ import numpy as np
 
 from mavlink_fuzz import frames
 from plantproc import free_port, start_plant, stop
-from swarmproc import start_autopilot, write_vessel_config
+from swarmproc import leader_and_follower, start_autopilot
 
 FRAMES = int(os.environ.get("USV_SOAK_FRAMES", "100000"))  # per vessel, over its two MAVLink ports
 SOURCES = 16  # sockets the fuzz comes from (each under udp_guard's per-source rate)
@@ -56,15 +56,11 @@ def test_a_signed_follower_under_100k_fuzzed_frames_stays_safe_and_returns_to_it
     from autopilot.msgs import ActuatorCommand, ControllerStatus
     from gcs_tools.mcap_files import McapLog
 
-    zport, peer, gcs = free_port(), free_port(), free_port()
-    logs = tmp_path / "logs"
-    logs.mkdir()
+    gcs = free_port()
+    zport, peer, logs, lead, foll = leader_and_follower(tmp_path, slot_m=SLOT_M,
+                                                        follower_endpoints=(f"udpin:127.0.0.1:{gcs}",))
     key = tmp_path / "key.txt"
     key.write_text("correct horse battery staple\n")
-    lead = write_vessel_config(tmp_path / "v1.toml", 1, "virtual-leader", [f"udpout:127.0.0.1:{peer}"], zport,
-                               "realtime", logs, {})
-    foll = write_vessel_config(tmp_path / "v2.toml", 2, "follower", [f"udpin:127.0.0.1:{gcs}", f"udpin:127.0.0.1:{peer}"],
-                               zport, "realtime", logs, {"FORM_DIST_M": SLOT_M, "FORM_ANG_DEG": 90.0})
     foll.write_text(foll.read_text().replace("[zenoh]", f'signing_key_file = "{key}"\n[zenoh]'))
     pool = frames(seed=13, count=min(FRAMES, 8000), src_sysids=(255, 1, 3, 2), target_sysids=(0, 2, 3, 255))
     plant = start_plant(zport, "--scenario", "paper-line", "--mcap", str(logs / "plant.mcap"))
@@ -138,13 +134,7 @@ def test_zenoh_garbage_on_every_key_and_frozen_processes_fail_safe_and_recover(t
     from autopilot.msgs import ActuatorCommand, ControllerStatus
     from gcs_tools.mcap_files import McapLog
 
-    zport, peer = free_port(), free_port()
-    logs = tmp_path / "logs"
-    logs.mkdir()
-    lead = write_vessel_config(tmp_path / "v1.toml", 1, "virtual-leader", [f"udpout:127.0.0.1:{peer}"], zport,
-                               "realtime", logs, {})
-    foll = write_vessel_config(tmp_path / "v2.toml", 2, "follower", [f"udpin:127.0.0.1:{peer}"], zport, "realtime",
-                               logs, {"FORM_DIST_M": SLOT_M, "FORM_ANG_DEG": 90.0})
+    zport, peer, logs, lead, foll = leader_and_follower(tmp_path, slot_m=SLOT_M)
     plant = start_plant(zport, "--scenario", "paper-line", "--mcap", str(logs / "plant.mcap"))
     aps = [start_autopilot(lead), start_autopilot(foll)]
     marks = {}
