@@ -70,6 +70,8 @@ def run_level(rate: float, followers: int, seconds: float, instance: int, pool: 
         th.join(timeout=5) if rate > 0 else None
         wall = time.monotonic() - t0
         m = json.loads((log / "metrics.json").read_text())
+    if sw.returncode != 0:
+        print(f"swarm exit {sw.returncode}:\n{err[-3000:]}", file=sys.stderr)
     rows = [line.split() for line in out.splitlines() if line.strip()[:1].isdigit()]
     converged = sum(r[-1] == "yes" for r in rows)
     p99 = [v["lateness_p99_ms"] for v in m["loop"].values()]
