@@ -12,7 +12,9 @@ Writes:
          EXTENDED_SYS_STATE, HOME_POSITION, NAMED_VALUE_FLOAT, MISSION_CURRENT (leader)
   MCAP   <log_dir>/autopilot-<sysid>.mcap: one message per loop per channel (a new file per start:
          autopilot-<sysid>-r<N>.mcap after a restart, recorder.py); parameters in its metadata at
-         start and, final, with the counters at close
+         start and, final, with the counters at close; the viewer channels in Foxglove's schemas
+         (viz.py: usv/<sysid>/fix, tf, scene at 10 Hz of sim time, log per STATUSTEXT), which
+         also go to zenoh viz/usv/<sysid>/... for a live viewer
 
 Parts: the role (roles/: what to track, in which mode), the pacer (pacing.py: real time or
 lockstep), the MAVLink link (mavlink_link.py) and the zenoh link (zenoh_link.py), the controller
@@ -41,6 +43,7 @@ from collections import Counter
 
 from autopilot.config import AutopilotConfig, Pacing
 from autopilot.control import FormationController
+from autopilot.control.geometry import slot_position
 from autopilot.control.params import PARAMS_BY_NAME
 from autopilot.geodesy import GeoOrigin
 from autopilot.leader_input import LeaderInput
@@ -55,6 +58,7 @@ from autopilot.readiness import Readiness, make_mission
 from autopilot.recorder import McapRecorder
 from autopilot.records import command_message, new_epoch, status_message, stop_message, target_message
 from autopilot.roles import make_role
+from autopilot.viz import ViewerFeed
 from autopilot.zenoh_link import ZenohLink
 
 log = logging.getLogger("usv-autopilot")
@@ -76,6 +80,27 @@ def open_recorder(cfg: AutopilotConfig, store: ParamStore) -> McapRecorder:
     return rec
 
 
+class TickLog:
+    """What one tick records: to the MCAP one message per channel (status, cmd, own state used,
+    tracked target), and the viewer channels (viz.py: MCAP and zenoh)."""
+
+    def __init__(self, sysid: int, rec: McapRecorder, store: ParamStore, viewer: ViewerFeed) -> None:
+        self.topic, self.rec, self.store, self.viewer = f"usv/{sysid}", rec, store, viewer
+
+    def record(self, stamp: int, state_tick: int, seq: int, status, own_msg, plan, cmd_msg) -> None:
+        wall, topic = time.time_ns(), self.topic
+        self.rec.write(f"{topic}/status", status, stamp, wall)
+        if cmd_msg is not None:
+            self.rec.write(f"{topic}/cmd", cmd_msg, stamp, wall)
+        if own_msg is not None:
+            self.rec.write(f"{topic}/state_in", own_msg, stamp, wall)
+        if plan is not None and plan.target is not None:
+            self.rec.write(f"{topic}/target", target_message(self.store.get("FOLL_SYSID"), stamp, seq, state_tick,
+                                                             plan.target), stamp, wall)
+        point = None if plan is None or plan.target is None else slot_position(plan.target, plan.geometry)
+        self.viewer.record(stamp, wall, own_msg, point)
+
+
 class AutopilotProcess:
     def __init__(self, cfg: AutopilotConfig) -> None:
         self.cfg = cfg
@@ -89,8 +114,9 @@ class AutopilotProcess:
         self.counters: Counter = Counter()
         self.rec = open_recorder(cfg, self.store)  # first: a bad log dir fails before any socket or zenoh session
         self.link = MavlinkLink(cfg.sysid, cfg.endpoints, self.counters, cfg.signing_key_file, cfg.signing_state_file)
-        self.vehicle = MavlinkVehicle(cfg.sysid, self.store, self.link.send, on_param_change=self._on_param_change,
-                                      counters=self.counters)
+        self.viewer = ViewerFeed(cfg.sysid, self.store.get("CP_OFFSET_M"), self.rec.write)  # + zenoh, below
+        self.vehicle = MavlinkVehicle(cfg.sysid, self.store, self.viewer.tap(self.link.send),
+                                      on_param_change=self._on_param_change, counters=self.counters)
         self.own_input = OwnStateInput(cfg.sysid, self._clock, self.counters)
         origin = GeoOrigin(cfg.origin_lat_deg, cfg.origin_lon_deg)
         self.leader_input = LeaderInput(self.store, origin, self.lockstep, self._clock, self.counters)
@@ -101,6 +127,8 @@ class AutopilotProcess:
         self.rec.on_fail = self.ready.recording_failed
         self.zenoh = ZenohLink(cfg.sysid, cfg.zenoh_endpoint, self.role.liveliness, self.own_input.on_sample,
                                on_plant=self.ready.plant_alive)
+        self.viewer.publish = self.zenoh.publish_viz
+        self.tick_log = TickLog(cfg.sysid, self.rec, self.store, self.viewer)
         self.seq, self.epoch = 0, new_epoch()  # commands: order within this start's epoch
         self.t_start = time.monotonic()
         self.pacer = (LockstepPacer(self.own_input, self._keep_gcs_fed) if self.lockstep
@@ -127,6 +155,8 @@ class AutopilotProcess:
             self.ctrl = self.ctrl.with_params(self.store.controller_params())
             self.nav = Navigator.carry(self.nav, self.store.controller_params())
         self.leader_input.on_param_change(name)
+        if name == "CP_OFFSET_M":
+            self.viewer.viz.set_cp_offset(self.store.get(name))
         self.ready.on_param_change(name)
         log.info("parameter %s = %r", name, self.store.get(name))
 
@@ -199,7 +229,7 @@ class AutopilotProcess:
                                 overruns=self.pacer.overruns)
         if plan is not None:
             self.zenoh.publish_status(status.SerializeToString())
-        self._record(stamp, state_tick, status, own_msg, plan, cmd_msg if plan is not None else None)
+        self.tick_log.record(stamp, state_tick, self.seq, status, own_msg, plan, cmd_msg if plan is not None else None)
         self.ready.after_command(1.0 / self.cfg.rate_hz, tau_u, own)
         telem = self.ready.telemetry(own_msg, self._boot_ms(own_msg), state_age, tau_u, not self.rec.closed)
         if st is not None:
@@ -212,19 +242,6 @@ class AutopilotProcess:
                 self.zenoh.publish_cmd(command_message(self.cfg.sysid, stamp, self.seq, state_tick, 0.0, 0.0,
                                                        CommandMode.COMMAND_MODE_MANUAL,
                                                        epoch=self.epoch).SerializeToString())
-
-    def _record(self, stamp, state_tick, status, own_msg, plan, cmd_msg) -> None:
-        """MCAP, one message per loop per channel: status, cmd, own state used, tracked target."""
-        wall = time.time_ns()
-        topic = f"usv/{self.cfg.sysid}"
-        self.rec.write(f"{topic}/status", status, stamp, wall)
-        if cmd_msg is not None:
-            self.rec.write(f"{topic}/cmd", cmd_msg, stamp, wall)
-        if own_msg is not None:
-            self.rec.write(f"{topic}/state_in", own_msg, stamp, wall)
-        if plan is not None and plan.target is not None:
-            self.rec.write(f"{topic}/target", target_message(self.store.get("FOLL_SYSID"), stamp, self.seq, state_tick,
-                                                             plan.target), stamp, wall)
 
     def close(self) -> None:
         self.stop.set()

@@ -81,22 +81,24 @@ class McapRecorder:
         if self.on_fail is not None:
             self.on_fail(self.failed)
 
-    def write(self, topic: str, msg, sim_time_ns: int, wall_time_ns: int | None = None) -> None:
+    def write(self, topic: str, msg, sim_time_ns: int, wall_time_ns: int | None = None,
+              data: bytes | None = None) -> None:
+        """``data``: msg already serialized (by a caller that sends it elsewhere too)."""
         if self.closed:
             return
         try:
-            self._write(topic, msg, sim_time_ns, wall_time_ns)
+            self._write(topic, msg, sim_time_ns, wall_time_ns, data)
         except OSError as exc:
             self._fail(exc)
 
-    def _write(self, topic: str, msg, sim_time_ns: int, wall_time_ns: int | None) -> None:
+    def _write(self, topic: str, msg, sim_time_ns: int, wall_time_ns: int | None, data: bytes | None) -> None:
         ch = self._channel(topic, msg)
         seq = self._seq.get(ch, 0)
         self._seq[ch] = seq + 1
         self._writer.add_message(
             channel_id=ch,
             log_time=wall_time_ns if wall_time_ns is not None else time.time_ns(),
-            data=msg.SerializeToString(),
+            data=msg.SerializeToString() if data is None else data,
             publish_time=max(int(sim_time_ns), 0),
             sequence=seq,
         )

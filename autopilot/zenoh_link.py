@@ -69,6 +69,8 @@ class ZenohLink:
     Writes: usv/<id>/cmd      ActuatorCommand payloads (``publish_cmd``)
             usv/<id>/status   ControllerStatus payloads (``publish_status``)
             liveliness usv/<id>/alive/<liveliness>  ("autopilot": the lockstep plant waits for it)
+            viz/usv/<id>/{fix,tf,scene,log}  the viewer channels (viz.py; ``publish_viz``), for a
+                              live viewer bridge (gcs_tools/foxglove_live.py); 10 Hz + each STATUSTEXT
     Watches: liveliness usv/<id>/alive/plant -> ``on_plant("alive" | "gone")`` (zenoh thread):
             the plant that simulates this hull appeared or went away (killed, stopped, network
             gone); usv/<id>/plant/stopped -> ``on_plant("stopped")``: it is a clean stop
@@ -92,12 +94,24 @@ class ZenohLink:
         self._status_pub = self.session.declare_publisher(f"usv/{sysid}/status",
                                                           encoding=payload_encoding("ControllerStatus"))
         self._token = self.session.liveliness().declare_token(f"usv/{sysid}/alive/{liveliness}")
+        self._viz_pubs: dict[str, object] = {}
 
     def publish_cmd(self, payload: bytes) -> None:
         self._cmd_pub.put(payload)
 
     def publish_status(self, payload: bytes) -> None:
         self._status_pub.put(payload)
+
+    def publish_viz(self, topic: str, payload: bytes, schema: str) -> None:
+        """``schema``: the message's full name (foxglove.LocationFix ...), the publisher's encoding
+        application/protobuf;<schema>, as the usv payloads' typed envelope."""
+        pub = self._viz_pubs.get(topic)
+        if pub is None:
+            import zenoh
+
+            pub = self._viz_pubs[topic] = self.session.declare_publisher(
+                f"viz/{topic}", encoding=zenoh.Encoding.APPLICATION_PROTOBUF.with_schema(schema))
+        pub.put(payload)
 
     def close(self) -> None:
         undeclare_all((self._state_sub, *self._plant_subs, self._token))

@@ -19,7 +19,18 @@ __all__ = [
 
 
 def file_descriptor_set(msg_cls) -> bytes:
-    """Serialized FileDescriptorSet of a message's .proto file (the MCAP protobuf schema)."""
+    """Serialized FileDescriptorSet of a message's .proto file and every file it imports,
+    dependencies first (the MCAP protobuf schema; Foxglove's schemas import others)."""
     fds = descriptor_pb2.FileDescriptorSet()
-    msg_cls.DESCRIPTOR.file.CopyToProto(fds.file.add())
+    done: set[str] = set()
+
+    def add(f) -> None:
+        if f.name in done:
+            return
+        done.add(f.name)
+        for dep in f.dependencies:
+            add(dep)
+        f.CopyToProto(fds.file.add())
+
+    add(msg_cls.DESCRIPTOR.file)
     return fds.SerializeToString()
