@@ -14,7 +14,8 @@ from collections.abc import Callable
 DISTRIBUTION = "usv-formation-autopilot"
 EXIT_USER_MISTAKE = 2
 # optional imports -> the pyproject.toml extras that install them
-EXTRAS_OF_MODULE = {"matplotlib": ("sim", "gcs"), "mavsdk": ("interop",), "MAVProxy": ("interop",)}
+EXTRAS_OF_MODULE = {"matplotlib": ("sim", "gcs"), "mavsdk": ("interop",), "MAVProxy": ("interop",),
+                    "foxglove": ("foxglove",)}
 
 
 class UserMistake(Exception):

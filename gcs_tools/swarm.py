@@ -4,6 +4,7 @@
               [--speedup X] [--duration S] [--log-dir DIR] [--out udp:HOST:PORT ...]
               [-L lat,lon[,alt,heading]] [-w/--wipe] [--state-dir DIR]
               [--gcs-port 14550] [--zenoh-port 7447] [--peer-base-port 15600] [--leader-link SPEC]
+              [--foxglove [PORT]]
 
 Starts, each with its own config file and log in the run's log directory:
   the plant (usv-plant, scenario written to DIR/scenario.toml with N followers),
@@ -20,6 +21,8 @@ gcs_tools/swarm_instance.py), and a busy port stops the swarm before anything st
 MAVLink outputs to every vessel. Parameters persist per instance between runs (ArduPilot's
 eeprom): in instance-<I>/ next to the run folder (logs/instance-0/); -w/--wipe resets them.
 -L/--home moves the local frame's origin (and, with a heading, turns the scene to it).
+--foxglove [PORT] serves every vessel's viewer channels live over the Foxglove WebSocket protocol
+on 127.0.0.1:PORT + 10 I (default 8765; gcs_tools/foxglove_live.py, the foxglove extra).
 
 N other than the scenario's own follower count generates a V: follower i at 6 (i // 2 + 1) m,
 +-135 deg from the leader's heading (starboard for even i), starting 3 m behind its slot.
@@ -42,7 +45,7 @@ from pathlib import Path
 import numpy as np
 
 from autopilot.console_script import Parser, add_version_flag, non_negative_int, positive_float, positive_int, run
-from gcs_tools.swarm_instance import Home, InstancePorts, extra_outputs, parameter_dir
+from gcs_tools.swarm_instance import FOXGLOVE_PORT, Home, InstancePorts, extra_outputs, live_view_port, parameter_dir
 from gcs_tools.swarm_onboard import controller_params, leader_link_params, proxy_argv, proxy_port
 
 BIN = Path(sys.executable).parent
@@ -106,6 +109,7 @@ class Swarm:
         self.args = args
         self.procs: list[tuple[str, subprocess.Popen, Path]] = []
         self.stopping = False
+        self.bridge = None  # the live view (--foxglove)
 
     def start(self, name: str, argv: list[str], log: Path) -> subprocess.Popen:
         f = open(log, "w")
@@ -140,6 +144,17 @@ class Swarm:
                 print(f"usv-swarm: {name} (pid {p.pid}) did not stop in 15 s: killed", file=sys.stderr)
                 p.kill()
                 p.wait()
+        if self.bridge is not None:
+            self.bridge.close()
+            self.bridge = None
+
+    def start_live_view(self, ports: InstancePorts, vessel_ids: list[int]) -> None:
+        """--foxglove: the bridge from the vessels' zenoh viewer channels to a WebSocket server."""
+        from gcs_tools.foxglove_live import FoxgloveBridge
+
+        self.bridge = FoxgloveBridge(f"tcp/127.0.0.1:{ports.zenoh_port}", self.args.foxglove_port, vessel_ids)
+        print(f"  live view: Foxglove WebSocket ws://127.0.0.1:{self.bridge.port} (Foxglove: Open connection)",
+              flush=True)
 
 
 def tail(path: Path, n: int = 15) -> str:
@@ -208,6 +223,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--zenoh-port", type=int, default=7447, help="instance 0's zenoh port")
     ap.add_argument("--peer-base-port", type=int, default=15600,
                     help="instance 0: follower <sysid> listens for the leader on base + sysid")
+    ap.add_argument("--foxglove", type=positive_int, nargs="?", const=FOXGLOVE_PORT, default=None, metavar="PORT",
+                    help=f"serve the viewer channels live over the Foxglove WebSocket protocol on instance 0's "
+                         f"PORT (default {FOXGLOVE_PORT}) + 10 I; needs the foxglove extra")
     return ap
 
 
@@ -252,6 +270,8 @@ def run_swarm(a, sw: Swarm, log_dir: Path, scn, ids: list[int], pacing: str, sto
         plant_argv += ["--duration", str(a.duration)]
     try:
         plant = sw.start("plant", plant_argv, log_dir / "plant.log")
+        if a.foxglove is not None:  # before the vessels: their first STATUSTEXTs are served too
+            sw.start_live_view(ports, [scn.leader_id] + ids)
         for i, vid in enumerate(ids if a.leader_link else []):  # the impaired leader link, one proxy each
             name = f"link proxy {vid}"
             p = sw.start(name, proxy_argv(a.leader_link_cfg, a.speedup, ports.peer_port(vid), scn.leader_id, i),
@@ -304,6 +324,12 @@ def prepare(a, log_dir: Path):
     ports = InstancePorts.of(a.instance, a.gcs_port, a.zenoh_port, a.peer_base_port)
     ports.check_free([f.vessel_id for f in scn.followers])
     extra_outputs(a.out)  # a bad --out is a mistake found before anything is written
+    a.foxglove_port = None
+    if a.foxglove is not None:
+        from gcs_tools.foxglove_live import require_sdk
+
+        require_sdk()  # without the extra: one line, exit 2, before anything starts
+        a.foxglove_port = live_view_port(a.instance, a.foxglove)
     log_dir.mkdir(parents=True, exist_ok=True)
     param_dir = parameter_dir(log_dir, a.instance, a.state_dir, a.wipe)
     (log_dir / "scenario.toml").write_text(dump_toml(doc))

@@ -9,6 +9,8 @@ Port layout of instance I (ArduPilot's sim_vehicle.py adds 10 per instance; the 
     zenoh    the plant listens on TCP zenoh_base + 10 I  7447, 7457, 7467, ...
     peers    follower <sysid> listens (UDP) for the leader on peer_base + 100 I + sysid
                                                         15602.., 15702.., ... (sysid < 100)
+    live     --foxglove PORT: the Foxglove WebSocket server on TCP PORT + 10 I
+                                                        8765, 8775, 8785, ... (the default PORT)
 
 so that instances 0 ... 99 never share a port (GCS ports stay below 15600, zenoh ports below 8500).
 Nothing else crosses between instances: zenoh runs with multicast scouting off and explicit
@@ -25,7 +27,8 @@ from pathlib import Path
 from autopilot.console_script import PortBusy, UserMistake
 
 MAX_INSTANCE = 99
-GCS_STEP, ZENOH_STEP, PEER_STEP = 10, 10, 100
+GCS_STEP, ZENOH_STEP, PEER_STEP, LIVE_STEP = 10, 10, 100, 10
+FOXGLOVE_PORT = 8765  # instance 0's live view (Foxglove's own default port)
 OUT_SCHEMES = ("udpout:", "udp:")
 # -L NAME: lat, lon, alt, heading (deg, m, deg from north); CMAC as in ArduPilot's locations.txt,
 # HORTEN the origin of the built-in scenarios (Oslofjord, off Horten)
@@ -54,6 +57,13 @@ class InstancePorts:
         _check_bind(socket.SOCK_STREAM, self.zenoh_port, "zenoh (TCP)")
         for sid in sysids:
             _check_bind(socket.SOCK_DGRAM, self.peer_port(sid), f"follower {sid}'s peer (UDP)")
+
+
+def live_view_port(instance: int, base: int) -> int:
+    """The live view's TCP port of this instance, checked free (PortBusy otherwise)."""
+    port = base + LIVE_STEP * instance
+    _check_bind(socket.SOCK_STREAM, port, "live view (Foxglove WebSocket, TCP)")
+    return port
 
 
 def _check_bind(kind: int, port: int, what: str) -> None:
