@@ -53,6 +53,7 @@ from foxglove_schemas_protobuf.SpherePrimitive_pb2 import SpherePrimitive
 
 MAP_FRAME = "map"
 MAVLINK_MSG_ID_STATUSTEXT = 253
+MAV_SEVERITY_WARNING = 4
 VIZ_RATE_HZ = 10.0
 VIZ_PERIOD_NS = int(1e9 / VIZ_RATE_HZ)
 # The hull as drawn (a marker, not the model: eq. (1) has no dimensions), sized to the 5-10 m slots
@@ -66,12 +67,13 @@ SCHEMA_OF_SUFFIX = {"fix": LocationFix, "tf": FrameTransforms, "scene": SceneUpd
 LOG_LEVEL_OF_SEVERITY = (Log.FATAL, Log.FATAL, Log.FATAL, Log.ERROR, Log.WARNING, Log.INFO, Log.INFO, Log.DEBUG)
 
 
-def body_frame(vessel_id: int) -> str:
-    return f"usv_{vessel_id}"
+def body_frame(vessel_id: int, truth: bool = False) -> str:
+    """The hull's frame: usv_<id> as its autopilot knows it, usv_<id>_truth as the plant moves it."""
+    return f"usv_{vessel_id}" + ("_truth" if truth else "")
 
 
-def topic(vessel_id: int, suffix: str) -> str:
-    return f"usv/{vessel_id}/{suffix}"
+def topic(vessel_id: int, suffix: str, prefix: str = "") -> str:
+    return f"{prefix}usv/{vessel_id}/{suffix}"
 
 
 def enu_of_ned(x_n_m: float, y_e_m: float) -> tuple[float, float]:
@@ -98,10 +100,12 @@ class VesselViz:
     """One vessel's viewer messages, kept across ticks; ``pose`` / ``setpoint`` / ``log`` fill
     them and return them for writing (serialize before the next call)."""
 
-    def __init__(self, vessel_id: int, cp_offset_m: float = 0.0) -> None:
+    def __init__(self, vessel_id: int, cp_offset_m: float = 0.0, truth: bool = False) -> None:
+        """``truth``: the plant's view (topics plant/usv/<id>/..., frame usv_<id>_truth), so that
+        its files and the autopilots' open together without two sources for one frame."""
         self.vessel_id = vessel_id
-        frame = body_frame(vessel_id)
-        self.topics = {s: topic(vessel_id, s) for s in SCHEMA_OF_SUFFIX}
+        frame = self._frame = body_frame(vessel_id, truth)
+        self.topics = {s: topic(vessel_id, s, "plant/" if truth else "") for s in SCHEMA_OF_SUFFIX}
         self.fix = LocationFix(frame_id=frame, position_covariance_type=LocationFix.UNKNOWN)
         self.tf = FrameTransforms(transforms=[FrameTransform(parent_frame_id=MAP_FRAME, child_frame_id=frame)])
         self.scene = SceneUpdate(entities=[self._hull_entity(frame, cp_offset_m), self._slot_entity()])
@@ -125,7 +129,7 @@ class VesselViz:
         slot = SpherePrimitive(color=SLOT_COLOR)
         slot.size.x = slot.size.y = slot.size.z = POINT_DRAW_DIAMETER_M * 1.5
         slot.pose.orientation.w = 1.0
-        return SceneEntity(frame_id=MAP_FRAME, id=f"{body_frame(self.vessel_id)}/slot", spheres=[slot])
+        return SceneEntity(frame_id=MAP_FRAME, id=f"{self._frame}/slot", spheres=[slot])
 
     def due(self, sim_ns: int) -> bool:
         """True once per VIZ_PERIOD_NS of sim time (and again at once if the clock went back)."""
@@ -166,11 +170,15 @@ class VesselViz:
             scene.entities[0].spheres[0].pose.position.x = cp_offset_m
 
     def log(self, sim_ns: int, severity: int, text: str) -> Log:
-        m = self.log_msg
-        _set_time(m.timestamp, sim_ns)
-        m.level = LOG_LEVEL_OF_SEVERITY[severity] if 0 <= severity < len(LOG_LEVEL_OF_SEVERITY) else Log.UNKNOWN
-        m.message = text
-        return m
+        return fill_log(self.log_msg, sim_ns, severity, text)
+
+
+def fill_log(m: Log, sim_ns: int, severity: int, text: str) -> Log:
+    """``m`` (a kept foxglove.Log) as one entry: MAV_SEVERITY ``severity``, sim time ``sim_ns``."""
+    _set_time(m.timestamp, sim_ns)
+    m.level = LOG_LEVEL_OF_SEVERITY[severity] if 0 <= severity < len(LOG_LEVEL_OF_SEVERITY) else Log.UNKNOWN
+    m.message = text
+    return m
 
 
 class ViewerFeed:

@@ -139,6 +139,22 @@ def test_live_view_and_foxglove_channels_in_the_mcap(tmp_path):
     assert all(abs(lt - time.time_ns()) < 300e9 for lt in wall), "live log_time is the wall clock"
     _check_mcap(log / "autopilot-2.mcap", 2, want_log="mode HOLD")
     _check_mcap(log / "autopilot-1.mcap", 1)
+    _check_plant_mcap(log / "plant.mcap", (1, 2, 3))
+
+
+def _check_plant_mcap(path, vids) -> None:
+    """The plant's truth: every vessel's fix and transform are its recorded state at 10 Hz."""
+    d = _decoded(path)
+    for vid in vids:
+        states = {pt: m for _, _, pt, m in d[f"usv/{vid}/state"]}
+        fixes, tfs = d[f"plant/usv/{vid}/fix"], d[f"plant/usv/{vid}/tf"]
+        assert {r[0] for r in fixes} == {"foxglove.LocationFix"} and len(fixes) == len(tfs) == len(d[f"plant/usv/{vid}/scene"])
+        assert abs(len(fixes) - (fixes[-1][2] - fixes[0][2]) / 1e8 - 1) < 1, "10 Hz of sim time"
+        for (_, _, pt, fix), (_, _, _, tf) in zip(fixes, tfs):
+            st = states[pt]
+            assert (fix.latitude, fix.longitude, fix.heading) == (st.lat_deg, st.lon_deg, st.psi_rad)
+            t = tf.transforms[0]
+            assert t.child_frame_id == f"usv_{vid}_truth" and (t.translation.x, t.translation.y) == (st.y_e_m, st.x_n_m)
 
 
 def _check_mcap(path, vid: int, want_log: str | None = None) -> None:
@@ -151,9 +167,11 @@ def _check_mcap(path, vid: int, want_log: str | None = None) -> None:
     states = {pt: m for _, _, pt, m in d[f"usv/{vid}/state_in"]}
     assert next(iter(states.values())).DESCRIPTOR.full_name == "usv.v1.VesselState", "the project's channels decode too"
     fixes = d[f"usv/{vid}/fix"]
-    sim_s = [pt * 1e-9 for _, _, pt, _ in fixes]
-    rate_hz = (len(sim_s) - 1) / (sim_s[-1] - sim_s[0])
-    assert 9.5 < rate_hz < 10.5, rate_hz
+    # 10 Hz of sim time: the first tick of every 100 ms the loop ran in, and only that one
+    buckets = [pt // 100_000_000 for _, _, pt, _ in fixes]
+    assert len(set(buckets)) == len(buckets) == len({pt // 100_000_000 for pt in states}), "one fix per 100 ms"
+    rate_hz = (len(buckets) - 1) / ((fixes[-1][2] - fixes[0][2]) * 1e-9)
+    assert 8.0 < rate_hz < 10.5, rate_hz  # below 10 Hz only where the loop missed a whole 100 ms
     for (_, log_time, pt, fix), (_, _, _, tf) in zip(fixes, d[f"usv/{vid}/tf"]):
         st = states[pt]  # the own state of that tick: same position, heading, time
         assert (fix.latitude, fix.longitude, fix.heading) == (st.lat_deg, st.lon_deg, st.psi_rad)

@@ -18,6 +18,10 @@ Writes (zenoh):
                                --duration, SIGINT): the autopilots tell a finished run from a dead plant
 Records (MCAP, every physics tick):
   usv/<id>/state, usv/<id>/cmd_applied, usv/<id>/loads, plant/tick
+and the viewer channels of the truth in Foxglove's schemas (autopilot/viz.py; sim-time timestamps,
+wall-clock log_time), every vessel at 10 Hz of sim time: plant/usv/<id>/fix (LocationFix),
+plant/usv/<id>/tf (map -> usv_<id>_truth), plant/usv/<id>/scene (the hull); plant/log (foxglove.Log)
+for each zeroed stale command and lockstep timeout
 
 Pacing: realtime (deadline t0 + k h / speedup, overruns counted, no catch-up burst) or lockstep
 (after each state publication, wait until every live autopilot and every live relay of a kinematic
@@ -40,7 +44,9 @@ from collections import deque
 
 from autopilot.console_script import Parser, add_version_flag, non_negative_int, positive_float, run
 from autopilot.msgs import SCHEMA_VERSION, Pacing, PlantTick, SimClock
+from autopilot.viz import MAV_SEVERITY_WARNING, VesselViz, fill_log
 from autopilot.zenoh_link import payload_encoding, undeclare_all
+from foxglove_schemas_protobuf.Log_pb2 import Log
 
 from .core import PlantCore, PlantSettings
 from .participants import Participants, vessel_id_of
@@ -73,6 +79,7 @@ class PlantProcess:
         from autopilot.recorder import McapRecorder
 
         self.rec = McapRecorder(args.mcap) if args.mcap else None
+        self.viewer = PlantViewer(self.rec, self.core.kinematic_ids + self.core.ids)
         if self.rec:
             self.rec.add_metadata("scenario", {"name": scn.name, "pacing": args.pacing, "speedup": args.speedup,
                                               "physics_step_s": scn.physics_step_s})
@@ -113,8 +120,7 @@ class PlantProcess:
                 break
             if time.monotonic() > end:
                 self.lockstep_timeouts += 1
-                log.warning("lockstep tick %d: no answer from %s within %.2f s; proceeding with held commands",
-                            tick, pending, self.core.settings.lockstep_timeout_s)
+                self.viewer.note(self.core.t_ns, f"lockstep tick {tick}: no answer from {pending}; held commands used")
                 break
             self.wake.wait(0.002)
             self.wake.clear()
@@ -165,8 +171,7 @@ class PlantProcess:
             if self.pacing == Pacing.PACING_LOCKSTEP:
                 waited = self._lockstep_wait(k)
         for vid in core.apply_timeouts():
-            log.warning("vessel %d: command older than %.2f s, thrust and torque zeroed", vid,
-                        core.settings.cmd_timeout_s)
+            self.viewer.note(core.t_ns, f"vessel {vid}: command older than {core.settings.cmd_timeout_s:.2f} s, thrust and torque zeroed")
         clock = SimClock(schema_version=SCHEMA_VERSION, stamp_ns=core.t_ns, tick=k, physics_step_ns=core.h_ns,
                          pacing=self.pacing, speedup=self.args.speedup)
         self.clock_pub.put(clock.SerializeToString())
@@ -188,6 +193,7 @@ class PlantProcess:
         t = core.t_ns
         for m in states if states is not None else core.state_messages(publish=False):
             rec.write(f"usv/{m.vessel_id}/state", m, t, wall)
+            self.viewer.state(m, t, wall)
         held = core.held_messages() if core.scn.impairments.thrusters.enabled else []
         for topic, msgs in (("cmd_applied", core.applied_messages()), ("cmd_held", held)):
             for m in msgs:
@@ -219,6 +225,30 @@ def _say_stopped(session, vessel_ids) -> None:
             session.put(f"usv/{vid}/plant/stopped", b"")
         except Exception:  # noqa: BLE001 - shutting down anyway
             pass
+
+
+class PlantViewer:
+    """The plant's viewer channels (autopilot/viz.py) in its MCAP (``rec``; None: none): the
+    truth of every vessel at viz.VIZ_RATE_HZ of sim time, and its warnings as plant/log."""
+
+    def __init__(self, rec, vessel_ids: list[int]) -> None:
+        self.rec = rec
+        self.viz = {vid: VesselViz(vid, truth=True) for vid in vessel_ids}
+        self.log_msg = Log(name="plant")
+
+    def state(self, m, t_ns: int, wall: int) -> None:
+        viz = self.viz[m.vessel_id]
+        if self.rec and viz.due(t_ns):
+            fix, tf = viz.pose(t_ns, m.lat_deg, m.lon_deg, m.x_n_m, m.y_e_m, m.psi_rad, m.u_ms, m.v_ms)
+            self.rec.write(viz.topics["fix"], fix, t_ns, wall)
+            self.rec.write(viz.topics["tf"], tf, t_ns, wall)
+            self.rec.write(viz.topics["scene"], viz.setpoint(t_ns, None), t_ns, wall)
+
+    def note(self, t_ns: int, text: str) -> None:
+        """A warning to the process log and, as foxglove.Log, to the MCAP."""
+        log.warning("%s", text)
+        if self.rec:
+            self.rec.write("plant/log", fill_log(self.log_msg, t_ns, MAV_SEVERITY_WARNING, text), t_ns)
 
 
 def _record_measured(rec, measured, t_ns: int, wall: int) -> None:
