@@ -13,6 +13,9 @@ Counts: ``counters`` (shared with the vehicle, reported in SYS_STATUS): rejected
 A ``udpin`` endpoint is guarded (udp_guard.py): it replies only to a bounded, expiring set of
 sources that sent a frame that decoded, and drops datagrams beyond a per-source rate before
 parsing them (rate_limited, udpin_evicted).
+Endpoints are pymavlink's (udpin:, udpout:, tcp:, ...), except ``tcpin:HOST:PORT``, a TCP server
+(``TcpServer``: one client at a time, as ArduPilot SITL's 5760; the next may connect as soon as the
+previous one hung up).
 
 Transport only: what a message means is the vehicle's and the roles' business.
 """
@@ -90,6 +93,27 @@ def load_signing_key(path) -> bytes:
     return hashlib.sha256(text).digest()
 
 
+class TcpServer(mavutil.mavtcpin):
+    """pymavlink's tcpin, but a client that hung up (a read of 0 bytes, or a reset) is dropped at
+    once and the server listens again; pymavlink's kept reading the closed socket until a later
+    send happened to fail (its reader thread spinning meanwhile: 0.29 s of CPU per second measured
+    with nothing sent, 0.002 s here)."""
+
+    def recv(self, n=None):
+        if self.port is None:
+            return super().recv(n)  # accept a waiting client (and read), or nothing
+        try:
+            data = self.port.recv(self.mav.bytes_needed() if n is None else n)
+        except BlockingIOError:
+            return b""
+        except OSError:
+            data = b""
+        if not data:
+            self.port.close()
+            self.port, self.fd = None, self.listen.fileno()
+        return data
+
+
 class MavlinkLink:
     def __init__(self, sysid: int, endpoints: list[str], counters: Counter,
                  signing_key_file: str | Path | None = None, signing_state_file: Path | None = None,
@@ -97,7 +121,10 @@ class MavlinkLink:
         self.sysid = sysid
         self.endpoints = list(endpoints)
         self.counters = counters
-        self.conns = [mavutil.mavlink_connection(ep, source_system=sysid, source_component=1, dialect="common")
+        mavutil.set_dialect("common")
+        self.conns = [TcpServer(ep[len("tcpin:"):], source_system=sysid, source_component=1)
+                      if ep.startswith("tcpin:") else
+                      mavutil.mavlink_connection(ep, source_system=sysid, source_component=1, dialect="common")
                       for ep in endpoints]
         self.guards = [UdpinGuard(c, counters, udpin_policy) for c in self.conns
                        if isinstance(c, mavutil.mavudp) and c.udp_server]

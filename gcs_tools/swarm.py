@@ -4,7 +4,7 @@
               [--speedup X] [--duration S] [--log-dir DIR] [--out udp:HOST:PORT ...]
               [-L lat,lon[,alt,heading]] [-w/--wipe] [--state-dir DIR]
               [--gcs-port 14550] [--zenoh-port 7447] [--peer-base-port 15600] [--leader-link SPEC]
-              [--foxglove [PORT]]
+              [--foxglove [PORT]] [--tcp-port 5760]
 
 Starts, each with its own config file and log in the run's log directory:
   the plant (usv-plant, scenario written to DIR/scenario.toml with N followers),
@@ -21,7 +21,8 @@ gcs_tools/swarm_instance.py), and a busy port stops the swarm before anything st
 MAVLink outputs to every vessel. Parameters persist per instance between runs (ArduPilot's
 eeprom): in instance-<I>/ next to the run folder (logs/instance-0/); -w/--wipe resets them.
 -L/--home moves the local frame's origin (and, with a heading, turns the scene to it).
---foxglove [PORT] serves every vessel's viewer channels live over the Foxglove WebSocket protocol
+Each vessel (sysid 1 ... 10) also serves MAVLink on TCP, one client at a time, as ArduPilot SITL:
+5760 + 10 I + sysid - 1 (--tcp-port is instance 0's first). --foxglove [PORT] serves every vessel's viewer channels live over the Foxglove WebSocket protocol
 on 127.0.0.1:PORT + 10 I (default 8765; gcs_tools/foxglove_live.py, the foxglove extra).
 
 N other than the scenario's own follower count generates a V: follower i at 6 (i // 2 + 1) m,
@@ -45,7 +46,8 @@ from pathlib import Path
 import numpy as np
 
 from autopilot.console_script import Parser, add_version_flag, non_negative_int, positive_float, positive_int, run
-from gcs_tools.swarm_instance import FOXGLOVE_PORT, Home, InstancePorts, extra_outputs, live_view_port, parameter_dir
+from gcs_tools.swarm_instance import (FOXGLOVE_PORT, TCP_PORT, Home, InstancePorts, extra_outputs, live_view_port,
+                                      parameter_dir)
 from gcs_tools.swarm_onboard import controller_params, leader_link_params, proxy_argv, proxy_port
 
 BIN = Path(sys.executable).parent
@@ -223,6 +225,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--zenoh-port", type=int, default=7447, help="instance 0's zenoh port")
     ap.add_argument("--peer-base-port", type=int, default=15600,
                     help="instance 0: follower <sysid> listens for the leader on base + sysid")
+    ap.add_argument("--tcp-port", type=positive_int, default=TCP_PORT,
+                    help=f"instance 0's first MAVLink TCP server (default {TCP_PORT}): sysid s on + s - 1, + 10 I")
     ap.add_argument("--foxglove", type=positive_int, nargs="?", const=FOXGLOVE_PORT, default=None, metavar="PORT",
                     help=f"serve the viewer channels live over the Foxglove WebSocket protocol on instance 0's "
                          f"PORT (default {FOXGLOVE_PORT}) + 10 I; needs the foxglove extra")
@@ -246,15 +250,19 @@ def write_configs(a, log_dir: Path, scn, pacing: str, ports: InstancePorts, para
     origin = (scn.plant["origin_lat_deg"], scn.plant["origin_lon_deg"])
     ids = [f.vessel_id for f in scn.followers]
     gcs = [f"udpout:127.0.0.1:{ports.gcs_port}"] + extra_outputs(a.out)
+
+    def tcp(sysid: int) -> list[str]:
+        return [] if ports.tcp_port(sysid) is None else [f"tcpin:127.0.0.1:{ports.tcp_port(sysid)}"]
     link = a.leader_link_cfg
     to_peer = [proxy_port(ports.peer_port(v)) if link else ports.peer_port(v) for v in ids]
     (log_dir / f"vessel-{scn.leader_id}.toml").write_text(vessel_toml(
-        scn.leader_id, "virtual-leader", gcs + [f"udpout:127.0.0.1:{p}" for p in to_peer],
+        scn.leader_id, "virtual-leader", gcs + tcp(scn.leader_id) + [f"udpout:127.0.0.1:{p}" for p in to_peer],
         ports.zenoh_port, pacing, log_dir, origin, {}, scale, param_dir))
     onboard = {**controller_params(scn), **(leader_link_params(link) if link else {})}
     for f in scn.followers:
         (log_dir / f"vessel-{f.vessel_id}.toml").write_text(vessel_toml(
-            f.vessel_id, "follower", gcs + [f"udpin:127.0.0.1:{ports.peer_port(f.vessel_id)}"], ports.zenoh_port,
+            f.vessel_id, "follower", gcs + tcp(f.vessel_id) + [f"udpin:127.0.0.1:{ports.peer_port(f.vessel_id)}"],
+            ports.zenoh_port,
             pacing, log_dir, origin, {"FOLL_SYSID": scn.leader_id, "FORM_DIST_M": f.geometry.dist_m,
                                       "FORM_ANG_DEG": math.degrees(f.geometry.angle_rad), **onboard}, scale, param_dir))
     return ids
@@ -286,6 +294,9 @@ def run_swarm(a, sw: Swarm, log_dir: Path, scn, ids: list[int], pacing: str, sto
         print(f"ready: {len(ids)} followers + leader {scn.leader_id} ({pacing}), logs in {log_dir}")
         print(f"  ground station: QGroundControl on UDP {ports.gcs_port}, or "
               f"mavproxy.py --master=udpin:127.0.0.1:{ports.gcs_port}, or usv-gcs status --port {ports.gcs_port}",
+              flush=True)
+        served = [f"{v}: {ports.tcp_port(v)}" for v in [scn.leader_id] + ids if ports.tcp_port(v) is not None]
+        print(f"  MAVLink TCP, one client each (e.g. mavproxy.py --master=tcp:127.0.0.1:PORT): {', '.join(served)}",
               flush=True)
         while stop_flag["sig"] is None:
             dead = sw.dead()
@@ -321,8 +332,9 @@ def prepare(a, log_dir: Path):
     if a.home is not None:
         a.home.apply(doc)
     scn = build(copy.deepcopy(doc))
-    ports = InstancePorts.of(a.instance, a.gcs_port, a.zenoh_port, a.peer_base_port)
+    ports = InstancePorts.of(a.instance, a.gcs_port, a.zenoh_port, a.peer_base_port, a.tcp_port)
     ports.check_free([f.vessel_id for f in scn.followers])
+    ports.check_tcp_free([scn.leader_id] + [f.vessel_id for f in scn.followers])
     extra_outputs(a.out)  # a bad --out is a mistake found before anything is written
     a.foxglove_port = None
     if a.foxglove is not None:

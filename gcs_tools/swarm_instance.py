@@ -11,6 +11,9 @@ Port layout of instance I (ArduPilot's sim_vehicle.py adds 10 per instance; the 
                                                         15602.., 15702.., ... (sysid < 100)
     live     --foxglove PORT: the Foxglove WebSocket server on TCP PORT + 10 I
                                                         8765, 8775, 8785, ... (the default PORT)
+    TCP      vessel <sysid> serves MAVLink (one client at a time) on TCP tcp_base + 10 I + sysid - 1,
+             as ArduPilot SITL's 5760 + 10 I: 5760 (sysid 1), 5761, ...; 5770, ... for I = 1.
+             Ten ports per instance, so only sysids 1 ... 10 have one (TCP_VESSELS)
 
 so that instances 0 ... 99 never share a port (GCS ports stay below 15600, zenoh ports below 8500).
 Nothing else crosses between instances: zenoh runs with multicast scouting off and explicit
@@ -29,6 +32,7 @@ from autopilot.console_script import PortBusy, UserMistake
 MAX_INSTANCE = 99
 GCS_STEP, ZENOH_STEP, PEER_STEP, LIVE_STEP = 10, 10, 100, 10
 FOXGLOVE_PORT = 8765  # instance 0's live view (Foxglove's own default port)
+TCP_PORT, TCP_STEP, TCP_VESSELS = 5760, 10, 10  # instance 0's first TCP server (ArduPilot's), per instance, per swarm
 OUT_SCHEMES = ("udpout:", "udp:")
 # -L NAME: lat, lon, alt, heading (deg, m, deg from north); CMAC as in ArduPilot's locations.txt,
 # HORTEN the origin of the built-in scenarios (Oslofjord, off Horten)
@@ -40,16 +44,26 @@ class InstancePorts:
     gcs_port: int
     zenoh_port: int
     peer_base_port: int  # follower <sysid> listens on peer_base_port + sysid
+    tcp_first_port: int = TCP_PORT  # sysid 1's TCP server; sysid s on tcp_first_port + s - 1
 
     @classmethod
-    def of(cls, instance: int, gcs_base: int, zenoh_base: int, peer_base: int) -> InstancePorts:
+    def of(cls, instance: int, gcs_base: int, zenoh_base: int, peer_base: int, tcp_base: int = TCP_PORT) -> InstancePorts:
         if not 0 <= instance <= MAX_INSTANCE:
             raise UserMistake(f"-I/--instance must be 0 ... {MAX_INSTANCE}, not {instance}")
         return cls(gcs_base + GCS_STEP * instance, zenoh_base + ZENOH_STEP * instance,
-                   peer_base + PEER_STEP * instance)
+                   peer_base + PEER_STEP * instance, tcp_base + TCP_STEP * instance)
 
     def peer_port(self, sysid: int) -> int:
         return self.peer_base_port + sysid
+
+    def tcp_port(self, sysid: int) -> int | None:
+        """Vessel <sysid>'s MAVLink TCP server, None beyond the instance's ten."""
+        return self.tcp_first_port + sysid - 1 if 1 <= sysid <= TCP_VESSELS else None
+
+    def check_tcp_free(self, sysids: list[int]) -> None:
+        for sid in sysids:
+            if self.tcp_port(sid) is not None:
+                _check_bind(socket.SOCK_STREAM, self.tcp_port(sid), f"vessel {sid}'s MAVLink TCP")
 
     def check_free(self, sysids: list[int]) -> None:
         """PortBusy if the plant's zenoh port (TCP) or a follower's peer port (UDP) is taken. The

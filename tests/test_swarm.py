@@ -236,3 +236,37 @@ def test_swarm_leader_link_impaired_on_the_wire(tmp_path):
         assert counts["decimated"] > kept / 2, counts  # the relay sends 10 Hz
         cfg = (log / f"vessel-{vid}.toml").read_text()
         assert "LEAD_LATENCY_S = 0.1" in cfg and "LEAD_EXTRAP_S = 1.2" in cfg
+
+
+def test_every_vessel_serves_mavlink_over_tcp_one_client_after_another(tmp_path):
+    """ArduPilot SITL's TCP layout: vessel <sysid> on tcp_base + sysid - 1; a client gets that
+    vessel's heartbeats and parameter answers, and after it hangs up the next client is served."""
+    from pymavlink import mavutil
+
+    tcp_base = 26000 + (os.getpid() % 500) * 10
+    log = tmp_path / "run"
+    sw = subprocess.Popen([str(ROOT / "deploy" / "sitl" / "swarm.sh"), "--log-dir", str(log), "--gcs-port",
+                           str(free_port()), "--zenoh-port", str(free_port()), "--peer-base-port",
+                           str(24000 + (os.getpid() % 500) * 40), "--tcp-port", str(tcp_base), "--duration", "60"],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        end, lines = time.monotonic() + 90, []
+        while time.monotonic() < end and not (lines and lines[-1].startswith("  MAVLink TCP")):
+            lines.append(sw.stdout.readline())
+            assert sw.poll() is None, sw.stderr.read()
+        assert lines[-1].strip().endswith(f"1: {tcp_base}, 2: {tcp_base + 1}, 3: {tcp_base + 2}"), lines
+        for client in range(2):  # the second connects after the first hung up
+            for sysid in (1, 2, 3):
+                c = mavutil.mavlink_connection(f"tcp:127.0.0.1:{tcp_base + sysid - 1}", source_system=250 + client)
+                try:
+                    hb = c.recv_match(type="HEARTBEAT", blocking=True, timeout=10)
+                    assert hb is not None and hb.get_srcSystem() == sysid, (client, sysid, hb)
+                    c.mav.param_request_read_send(sysid, 1, b"FOLL_SYSID", -1)
+                    pv = c.recv_match(type="PARAM_VALUE", blocking=True, timeout=10)
+                    assert pv is not None and pv.get_srcSystem() == sysid and pv.param_id == "FOLL_SYSID", pv
+                finally:
+                    c.close()
+    finally:
+        os.killpg(sw.pid, signal.SIGINT)
+        sw.communicate(timeout=60)
+    assert sw.returncode == 0

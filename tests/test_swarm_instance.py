@@ -42,7 +42,10 @@ def test_vessel_files_carry_the_instance_ports_outputs_home_and_param_dir(tmp_pa
         assert c["zenoh"]["endpoint"] == f"tcp/127.0.0.1:{ports.zenoh_port}"
         assert c["paths"]["param_file"] == str(tmp_path / "instance-2" / f"params-{vid}.json")
         assert (c["geodesy"]["origin_lat_deg"], c["geodesy"]["origin_lon_deg"]) == (-35.3632, 149.1652)
-    assert cfg[2]["mavlink"]["endpoints"][3] == "udpin:127.0.0.1:31202"
+    assert cfg[2]["mavlink"]["endpoints"][3:] == ["tcpin:127.0.0.1:5781", "udpin:127.0.0.1:31202"]
+    # ArduPilot's TCP layout: 5760 + 10 I + sysid - 1, the leader (sysid 1) first
+    assert [ports.tcp_port(v) for v in (1, 2, 4, 10, 11)] == [5780, 5781, 5783, 5789, None]
+    assert "tcpin:127.0.0.1:5780" in cfg[1]["mavlink"]["endpoints"]
     assert "udpout:127.0.0.1:31204" in cfg[1]["mavlink"]["endpoints"], "the leader sends to each peer port"
     assert abs(scn.leader_path.state(0.0)[2]) < 1e-9, "heading 0: the leader starts northbound"
 
