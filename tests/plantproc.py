@@ -22,6 +22,12 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def tcp_base_port() -> int:
+    """A swarm's --tcp-port for a test (its vessels' MAVLink TCP servers on base + sysid - 1, + 10 I):
+    per test process, below the ephemeral range, never ArduPilot's 5760 a user's swarm may hold."""
+    return 10000 + (os.getpid() % 900) * 10
+
+
 def _wait_line(proc: subprocess.Popen, word: str, timeout_s: float, stream: str = "stdout") -> None:
     """Read proc's stdout (or stderr) until a line holds word; the lines read are consumed."""
     end = time.monotonic() + timeout_s

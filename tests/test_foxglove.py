@@ -16,7 +16,7 @@ import time
 import pytest
 
 from conftest import ROOT, cli
-from plantproc import free_port
+from plantproc import free_port, tcp_base_port
 
 FOXGLOVE_SCHEMAS = {"fix": "foxglove.LocationFix", "tf": "foxglove.FrameTransforms", "scene": "foxglove.SceneUpdate",
                     "log": "foxglove.Log"}
@@ -107,7 +107,8 @@ def test_live_view_and_foxglove_channels_in_the_mcap(tmp_path):
 
     gport, fport, log = free_port(), free_port(), tmp_path / "run"
     sw = subprocess.Popen([str(ROOT / "deploy" / "sitl" / "swarm.sh"), "--log-dir", str(log), "--gcs-port", str(gport),
-                           "--zenoh-port", str(free_port()), "--peer-base-port", str(23000 + (os.getpid() % 500) * 40),
+                           "--zenoh-port", str(free_port()),
+                           "--tcp-port", str(tcp_base_port()), "--peer-base-port", str(23000 + (os.getpid() % 500) * 40),
                            "--speedup", "2", "--duration", "50", "--foxglove", str(fport)],
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:

@@ -15,7 +15,7 @@ from contextlib import contextmanager
 from autopilot.param_store import ALL_PARAMS
 from conftest import ROOT
 from mavproxyproc import MavProxy
-from plantproc import HELPERS, free_port, start_plant, stop
+from plantproc import HELPERS, free_port, start_plant, stop, tcp_base_port
 from swarmproc import start_autopilot, write_vessel_config
 
 
@@ -24,7 +24,8 @@ def live_swarm(tmp_path, base: int, gport: int | None = None):
     """The swarm in real time on free ports; yields the GCS port; Ctrl-C at the end."""
     gport = gport or free_port()
     sw = subprocess.Popen([str(ROOT / "deploy" / "sitl" / "swarm.sh"), "--log-dir", str(tmp_path / "run"),
-                           "--gcs-port", str(gport), "--zenoh-port", str(free_port()), "--peer-base-port",
+                           "--gcs-port", str(gport), "--zenoh-port", str(free_port()),
+                           "--tcp-port", str(tcp_base_port()), "--peer-base-port",
                            str(base + (os.getpid() % 500) * 40)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                           text=True, start_new_session=True)
     try:

@@ -12,13 +12,14 @@ import pytest
 
 from conftest import ROOT, cli
 from gcs_tools.logs import follower_logs
-from plantproc import free_port
+from plantproc import free_port, tcp_base_port
 
 
 def _swarm(tmp_path, *args, timeout=240):
     log = tmp_path / "run"
     argv = [str(ROOT / "deploy" / "sitl" / "swarm.sh"), "--log-dir", str(log), "--gcs-port", str(free_port()),
-            "--zenoh-port", str(free_port()), "--peer-base-port", str(20000 + (os.getpid() % 500) * 40), *args]
+            "--zenoh-port", str(free_port()),
+            "--tcp-port", str(tcp_base_port()), "--peer-base-port", str(20000 + (os.getpid() % 500) * 40), *args]
     return subprocess.run(argv, capture_output=True, text=True, timeout=timeout), log
 
 
@@ -56,7 +57,8 @@ def test_gcs_against_a_running_swarm_formation_change_is_smooth(tmp_path):
     gport = free_port()
     log = tmp_path / "run"
     sw = subprocess.Popen([str(ROOT / "deploy" / "sitl" / "swarm.sh"), "--log-dir", str(log), "--gcs-port", str(gport),
-                           "--zenoh-port", str(free_port()), "--peer-base-port", str(21000 + (os.getpid() % 500) * 40),
+                           "--zenoh-port", str(free_port()),
+                           "--tcp-port", str(tcp_base_port()), "--peer-base-port", str(21000 + (os.getpid() % 500) * 40),
                            "--speedup", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                           start_new_session=True)
     try:
@@ -119,7 +121,8 @@ def test_mavproxy_sees_every_vessel_of_the_swarm(tmp_path):
     gport = free_port()
     log = tmp_path / "run"
     sw = subprocess.Popen([str(ROOT / "deploy" / "sitl" / "swarm.sh"), "--log-dir", str(log), "--gcs-port", str(gport),
-                           "--zenoh-port", str(free_port()), "--peer-base-port", str(22000 + (os.getpid() % 500) * 40)],
+                           "--zenoh-port", str(free_port()),
+                           "--tcp-port", str(tcp_base_port()), "--peer-base-port", str(22000 + (os.getpid() % 500) * 40)],
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
         end = time.monotonic() + 90
@@ -188,7 +191,8 @@ def test_two_instances_at_once_never_cross(tmp_path):
         threads[-1].start()
     procs = {i: subprocess.Popen([str(ROOT / "deploy" / "sitl" / "swarm.sh"), "-I", str(i), "--count", str(n),
                                   "--lockstep", "--duration", "40", "--log-dir", str(tmp_path / f"run{i}"),
-                                  "--gcs-port", str(gbase), "--zenoh-port", str(zbase), "--peer-base-port", str(pbase)],
+                                  "--gcs-port", str(gbase), "--zenoh-port", str(zbase),
+                                  "--tcp-port", str(tcp_base_port()), "--peer-base-port", str(pbase)],
                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
              for i, n in counts.items()}
     try:
@@ -243,7 +247,7 @@ def test_every_vessel_serves_mavlink_over_tcp_one_client_after_another(tmp_path)
     vessel's heartbeats and parameter answers, and after it hangs up the next client is served."""
     from pymavlink import mavutil
 
-    tcp_base = 26000 + (os.getpid() % 500) * 10
+    tcp_base = tcp_base_port()
     log = tmp_path / "run"
     sw = subprocess.Popen([str(ROOT / "deploy" / "sitl" / "swarm.sh"), "--log-dir", str(log), "--gcs-port",
                            str(free_port()), "--zenoh-port", str(free_port()), "--peer-base-port",

@@ -96,3 +96,13 @@ def test_parameters_persist_per_instance_and_wipe_resets_them(tmp_path):
     assert parameter_dir(log, 0, None, wipe=True) != d and (d / "params-2.json").exists(), "another instance's"
     parameter_dir(log, 1, None, wipe=True)
     assert not (d / "params-2.json").exists(), "-w resets this instance's parameters"
+
+
+def test_a_taken_tcp_port_is_port_busy_naming_the_vessel():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        port = s.getsockname()[1]
+        ports = InstancePorts.of(0, 14550, 7447, 15600, tcp_base=port - 1)  # sysid 2 on the taken port
+        with pytest.raises(PortBusy, match=f"vessel 2's MAVLink TCP port {port} is in use"):
+            ports.check_tcp_free([2])
