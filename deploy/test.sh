@@ -3,6 +3,6 @@
 #   deploy/test.sh [PYTEST ARGS ...]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-"$root/deploy/bootstrap.sh" sitl sim gcs dev interop
+"$root/deploy/bootstrap.sh" sitl sim gcs dev interop foxglove
 cd "$root"
 exec "$root/.venv/bin/python" -m pytest "$@"

@@ -43,6 +43,8 @@ def test_the_main_command_installs_no_interop_client_or_gui_toolkit():
     heavy = _closure(extras) & HEAVY
     assert not heavy, f"deploy/sitl/swarm.sh would install {heavy}"
     assert "matplotlib" not in _closure(extras), "figures are an extra: the swarm's summary is a table"
+    assert "foxglove-sdk" not in _closure(extras), "the live view's 55 MB server is the foxglove extra"
+    assert "foxglove-schemas-protobuf" in _closure(extras), "every MCAP's viewer channels need the schemas"
 
 
 def test_the_test_command_installs_every_extra():
