@@ -76,6 +76,23 @@ def test_leader_lost_failsafe_then_resume(tmp_path):
         assert s["leader_age_s"][first] <= 1.0 + 0.03, "within FS_LEAD_TMO_S of the last leader fix"
         assert s["mode"][-1] == CommandMode.COMMAND_MODE_FORMATION, "resumed"
         assert abs(s["dist"][-1] - 5.0) < 0.5, "back in its slot"
+        _failsafe_in_the_foxglove_log(logs / f"autopilot-{vid}.mcap", vid, s["t"][first])
+
+
+def _failsafe_in_the_foxglove_log(path, vid: int, hold_t_s: float) -> None:
+    """The failsafe and its end as foxglove.Log entries (read as Foxglove does), stamped with the
+    sim time of the tick that entered it."""
+    from mcap.reader import make_reader
+    from mcap_protobuf.decoder import DecoderFactory
+
+    with open(path, "rb") as fh:
+        logs = [(d.timestamp.seconds + d.timestamp.nanos * 1e-9, d.level, d.message) for _, ch, _, d in
+                make_reader(fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages(topics=[f"usv/{vid}/log"])]
+    lost = [(t, lvl) for t, lvl, text in logs if text == "FAILSAFE leader lost: HOLD"]
+    back = [t for t, lvl, text in logs if text == "leader back: formation resumed" and lvl == 2]  # INFO
+    assert len(lost) == 1 and lost[0][1] == 5, logs  # FATAL: MAV_SEVERITY_CRITICAL
+    assert abs(lost[0][0] - hold_t_s) < 1e-6, (lost, hold_t_s)
+    assert len(back) == 1 and back[0] > lost[0][0], logs
 
 
 def test_follower_waits_for_its_leader_without_a_failsafe_alarm(tmp_path):
