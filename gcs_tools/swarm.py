@@ -22,8 +22,9 @@ MAVLink outputs to every vessel. Parameters persist per instance between runs (A
 eeprom): in instance-<I>/ next to the run folder (logs/instance-0/); -w/--wipe resets them.
 -L/--home moves the local frame's origin (and, with a heading, turns the scene to it).
 Each vessel (sysid 1 ... 10) also serves MAVLink on TCP, one client at a time, as ArduPilot SITL:
-5760 + 10 I + sysid - 1 (--tcp-port is instance 0's first). --foxglove [PORT] serves every vessel's viewer channels live over the Foxglove WebSocket protocol
-on 127.0.0.1:PORT + 10 I (default 8765; gcs_tools/foxglove_live.py, the foxglove extra).
+5760 + 10 I + sysid - 1 (--tcp-port is instance 0's first). --foxglove [PORT] serves every
+vessel's viewer channels live over the Foxglove WebSocket protocol on 127.0.0.1:PORT + 10 I
+(default 8765; gcs_tools/foxglove_live.py, the foxglove extra).
 
 N other than the scenario's own follower count generates a V: follower i at 6 (i // 2 + 1) m,
 +-135 deg from the leader's heading (starboard for even i), starting 3 m behind its slot.
@@ -250,20 +251,17 @@ def write_configs(a, log_dir: Path, scn, pacing: str, ports: InstancePorts, para
     origin = (scn.plant["origin_lat_deg"], scn.plant["origin_lon_deg"])
     ids = [f.vessel_id for f in scn.followers]
     gcs = [f"udpout:127.0.0.1:{ports.gcs_port}"] + extra_outputs(a.out)
-
-    def tcp(sysid: int) -> list[str]:
-        return [] if ports.tcp_port(sysid) is None else [f"tcpin:127.0.0.1:{ports.tcp_port(sysid)}"]
     link = a.leader_link_cfg
     to_peer = [proxy_port(ports.peer_port(v)) if link else ports.peer_port(v) for v in ids]
     (log_dir / f"vessel-{scn.leader_id}.toml").write_text(vessel_toml(
-        scn.leader_id, "virtual-leader", gcs + tcp(scn.leader_id) + [f"udpout:127.0.0.1:{p}" for p in to_peer],
+        scn.leader_id, "virtual-leader", gcs + ports.tcp_endpoints(scn.leader_id) + [f"udpout:127.0.0.1:{p}" for p in to_peer],
         ports.zenoh_port, pacing, log_dir, origin, {}, scale, param_dir))
     onboard = {**controller_params(scn), **(leader_link_params(link) if link else {})}
     for f in scn.followers:
         (log_dir / f"vessel-{f.vessel_id}.toml").write_text(vessel_toml(
-            f.vessel_id, "follower", gcs + tcp(f.vessel_id) + [f"udpin:127.0.0.1:{ports.peer_port(f.vessel_id)}"],
-            ports.zenoh_port,
-            pacing, log_dir, origin, {"FOLL_SYSID": scn.leader_id, "FORM_DIST_M": f.geometry.dist_m,
+            f.vessel_id, "follower",
+            gcs + ports.tcp_endpoints(f.vessel_id) + [f"udpin:127.0.0.1:{ports.peer_port(f.vessel_id)}"],
+            ports.zenoh_port, pacing, log_dir, origin, {"FOLL_SYSID": scn.leader_id, "FORM_DIST_M": f.geometry.dist_m,
                                       "FORM_ANG_DEG": math.degrees(f.geometry.angle_rad), **onboard}, scale, param_dir))
     return ids
 

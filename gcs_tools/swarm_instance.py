@@ -60,6 +60,11 @@ class InstancePorts:
         """Vessel <sysid>'s MAVLink TCP server, None beyond the instance's ten."""
         return self.tcp_first_port + sysid - 1 if 1 <= sysid <= TCP_VESSELS else None
 
+    def tcp_endpoints(self, sysid: int) -> list[str]:
+        """The vessel file's endpoint for its TCP server (none beyond the instance's ten)."""
+        port = self.tcp_port(sysid)
+        return [] if port is None else [f"tcpin:127.0.0.1:{port}"]
+
     def check_tcp_free(self, sysids: list[int]) -> None:
         for sid in sysids:
             if self.tcp_port(sid) is not None:
