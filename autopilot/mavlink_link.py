@@ -13,6 +13,7 @@ Counts: ``counters`` (shared with the vehicle, reported in SYS_STATUS): rejected
 A ``udpin`` endpoint is guarded (udp_guard.py): it replies only to a bounded, expiring set of
 sources that sent a frame that decoded, and drops datagrams beyond a per-source rate before
 parsing them (rate_limited, udpin_evicted).
+
 Endpoints are pymavlink's (udpin:, udpout:, tcp:, ...), except ``tcpin:HOST:PORT``, a TCP server
 (``TcpServer``: one client at a time, as ArduPilot SITL's 5760; the next may connect as soon as the
 previous one hung up).

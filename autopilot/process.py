@@ -200,6 +200,7 @@ class AutopilotProcess:
 
     def _step(self, tick: Tick) -> None:
         t0 = time.monotonic_ns()
+        self.viewer.start_tick()
         now = self._now()
         own_msg, own_rx = self.own_input.latest()
         if self.lockstep and self.role.tracks_leader and own_msg is not None:

@@ -37,6 +37,7 @@ channels are deterministic like the others (gcs_tools.logs.content_digest).
 from __future__ import annotations
 
 import math
+import threading
 from collections import deque
 from collections.abc import Callable
 
@@ -184,32 +185,46 @@ def fill_log(m: Log, sim_ns: int, severity: int, text: str) -> Log:
 class ViewerFeed:
     """One vessel's viewer channels to its outputs: ``write(topic, msg, sim_ns, wall_ns, data)``
     (the recorder) and ``publish(topic, data, schema name)`` (zenoh; None until set).
-    STATUSTEXTs are taken from the vessel's outgoing MAVLink (``tap``: any thread, only queued) and written at the next
-    ``record``, which the loop calls once per tick."""
+
+    STATUSTEXTs are taken from the vessel's outgoing MAVLink (``tap``, any thread) and written by
+    the loop, stamped with a tick's sim time: those the loop's own thread sends in the tick that
+    sends them; those of other threads (a GCS's command, the plant seen gone) in the tick that
+    starts after them (``start_tick``: queued before it). So a lockstep run's log is
+    deterministic (what other threads cause is timed by them anyway), and a text that another
+    thread sends after the last tick of a run (the plant's end announced) is not in the file."""
 
     def __init__(self, vessel_id: int, cp_offset_m: float, write: Callable,
                  publish: Callable[[str, bytes, str], None] | None = None) -> None:
         self.viz = VesselViz(vessel_id, cp_offset_m)
         self.write, self.publish = write, publish
-        self._texts: deque[tuple[int, str]] = deque()
+        self._queued: deque[tuple[int, str]] = deque()  # from other threads (appended there)
+        self._tick_texts: list[tuple[int, str]] = []  # this tick's: taken at its start + the loop's own
+        self._loop_thread: int | None = None
 
     def tap(self, send: Callable[[object], None]) -> Callable[[object], None]:
-        """``send`` that also queues every STATUSTEXT for the log channel."""
+        """``send`` that also takes every STATUSTEXT for the log channel."""
         def send_and_log(msg) -> None:
             if msg.get_msgId() == MAVLINK_MSG_ID_STATUSTEXT:
                 text = msg.text.decode(errors="replace") if isinstance(msg.text, bytes) else msg.text
-                self._texts.append((int(msg.severity), text.rstrip("\0")))
+                entry = (int(msg.severity), text.rstrip("\0"))
+                (self._tick_texts if threading.get_ident() == self._loop_thread else self._queued).append(entry)
             send(msg)
         return send_and_log
 
+    def start_tick(self) -> None:
+        """The loop, first in every tick: this thread is the loop's; what others queued is this tick's."""
+        self._loop_thread = threading.get_ident()
+        while self._queued:
+            self._tick_texts.append(self._queued.popleft())
+
     def record(self, sim_ns: int, wall_ns: int, own_msg, point_ned: tuple[float, float] | None) -> None:
-        """The STATUSTEXTs since the last tick; at VIZ_RATE_HZ of sim time the fix, the transform
-        and the scene of the own state the tick used (``own_msg``: a usv.v1.VesselState or None),
-        with ``point_ned`` the point its control point is driven to (None: no target)."""
+        """The tick's STATUSTEXTs; at VIZ_RATE_HZ of sim time the fix, the transform and the scene
+        of the own state the tick used (``own_msg``: a usv.v1.VesselState or None), with
+        ``point_ned`` the point its control point is driven to (None: no target)."""
         viz = self.viz
-        while self._texts:
-            severity, text = self._texts.popleft()
+        for severity, text in self._tick_texts:
             self._emit("log", viz.log(sim_ns, severity, text), sim_ns, wall_ns)
+        self._tick_texts.clear()
         if own_msg is None or not viz.due(sim_ns):
             return
         fix, tf = viz.pose(sim_ns, own_msg.lat_deg, own_msg.lon_deg, own_msg.x_n_m, own_msg.y_e_m, own_msg.psi_rad,

@@ -35,6 +35,14 @@ def payload_encoding(message: str):
     return zenoh.Encoding.APPLICATION_PROTOBUF.with_schema(f"usv.v{SCHEMA_VERSION}.{message}")
 
 
+@functools.cache
+def viz_encoding(schema: str):
+    """The viewer channels' typed envelope: application/protobuf;<schema> (foxglove.LocationFix ...)."""
+    import zenoh
+
+    return zenoh.Encoding.APPLICATION_PROTOBUF.with_schema(schema)
+
+
 def open_session(listen: list[str], connect: list[str] | None = None):
     """A zenoh session; a listen endpoint already taken (another instance running) is PortBusy,
     an endpoint that is not <protocol>/<address> a UserMistake naming it."""
@@ -107,10 +115,7 @@ class ZenohLink:
         application/protobuf;<schema>, as the usv payloads' typed envelope."""
         pub = self._viz_pubs.get(topic)
         if pub is None:
-            import zenoh
-
-            pub = self._viz_pubs[topic] = self.session.declare_publisher(
-                f"viz/{topic}", encoding=zenoh.Encoding.APPLICATION_PROTOBUF.with_schema(schema))
+            pub = self._viz_pubs[topic] = self.session.declare_publisher(f"viz/{topic}", encoding=viz_encoding(schema))
         pub.put(payload)
 
     def close(self) -> None:

@@ -8,7 +8,7 @@ test's) asks for the new name; the Foxglove app does.
 
 Reads (zenoh, connected to the swarm's plant like any peer):
   viz/usv/<id>/{fix,tf,scene,log}   what each autopilot records in its MCAP (autopilot/viz.py),
-                                    the same bytes
+                                    the same bytes, typed application/protobuf;foxglove.<Schema>
 Serves: one channel per topic, named as in the MCAP (usv/<id>/fix ...), in the same published
 Foxglove protobuf schemas; the channels of the vessels named at start are advertised at once,
 any other vessel's on its first message.
@@ -26,7 +26,7 @@ import time
 
 from autopilot.msgs import file_descriptor_set
 from autopilot.viz import SCHEMA_OF_SUFFIX, topic
-from autopilot.zenoh_link import open_session
+from autopilot.zenoh_link import open_session, viz_encoding
 
 DEFAULT_PORT = 8765  # Foxglove's own default
 log = logging.getLogger("usv-foxglove")
@@ -44,7 +44,7 @@ class FoxgloveBridge:
         self._fg = foxglove
         self._lock = threading.Lock()
         self._channels: dict[str, object] = {}
-        self.forwarded = 0
+        self.forwarded = self.dropped = 0  # samples served / refused (unknown topic, wrong type)
         self.server = foxglove.start_server(name="usv-swarm", host=host, port=port)
         self.port = self.server.port
         for vid in vessel_ids:
@@ -54,23 +54,28 @@ class FoxgloveBridge:
         self._sub = self.session.declare_subscriber("viz/usv/*/*", self._on_sample)
 
     def _channel(self, name: str):
+        """(channel, the zenoh encoding its samples must carry), or None for an unknown suffix."""
         with self._lock:
-            ch = self._channels.get(name)
-            if ch is None:
+            entry = self._channels.get(name)
+            if entry is None:
                 cls = SCHEMA_OF_SUFFIX.get(name.rsplit("/", 1)[-1])
                 if cls is None:
                     return None
                 schema = self._fg.Schema(name=cls.DESCRIPTOR.full_name, encoding="protobuf",
                                          data=file_descriptor_set(cls))
-                ch = self._channels[name] = self._fg.Channel(name, message_encoding="protobuf", schema=schema)
-            return ch
+                entry = self._channels[name] = (self._fg.Channel(name, message_encoding="protobuf", schema=schema),
+                                                viz_encoding(cls.DESCRIPTOR.full_name))
+            return entry
 
     def _on_sample(self, sample) -> None:
-        """zenoh thread: forward the payload as it is, stamped with the wall clock of arrival."""
-        ch = self._channel(str(sample.key_expr)[len("viz/"):])
-        if ch is not None:
-            ch.log(sample.payload.to_bytes(), log_time=time.time_ns())
-            self.forwarded += 1
+        """zenoh thread: forward the payload as it is, stamped with the wall clock of arrival; a
+        sample whose typed envelope is not its channel's schema is dropped and counted."""
+        entry = self._channel(str(sample.key_expr)[len("viz/"):])
+        if entry is None or sample.encoding != entry[1]:
+            self.dropped += 1
+            return
+        entry[0].log(sample.payload.to_bytes(), log_time=time.time_ns())
+        self.forwarded += 1
 
     def close(self) -> None:
         try:
@@ -79,4 +84,4 @@ class FoxgloveBridge:
             pass
         self.session.close()
         self.server.stop()
-        log.info("foxglove bridge stopped after %d messages", self.forwarded)
+        log.info("foxglove bridge stopped: %d messages served, %d dropped", self.forwarded, self.dropped)

@@ -204,3 +204,34 @@ def test_live_view_without_the_extra_is_one_line_and_exit_2(tmp_path):
     assert r.stderr.strip().splitlines() == [
         "usv-swarm: error: this needs foxglove, from the foxglove extra: deploy/bootstrap.sh foxglove"], r.stderr
     assert not list((tmp_path / "run").glob("*.toml")), "nothing written before the check"
+
+
+def test_statustexts_of_other_threads_are_logged_in_the_tick_after_them():
+    """The loop's own texts in their tick; a reader thread's in the tick that starts after it,
+    never mid-tick (a lockstep run's log stays deterministic); other messages pass untouched."""
+    import threading
+
+    from pymavlink.dialects.v20 import common as mav
+
+    from autopilot.viz import ViewerFeed
+
+    enc, sent, written = mav.MAVLink(None, srcSystem=2, srcComponent=1), [], []
+    feed = ViewerFeed(2, 0.0, lambda topic, msg, sim_ns, wall_ns, data: written.append((topic, sim_ns, msg.message)))
+    send = feed.tap(sent.append)
+
+    def from_reader(text):
+        t = threading.Thread(target=send, args=(enc.statustext_encode(mav.MAV_SEVERITY_INFO, text.encode()),))
+        t.start()
+        t.join()
+
+    from_reader("mode HOLD")  # before the first tick
+    feed.start_tick()
+    send(enc.statustext_encode(mav.MAV_SEVERITY_CRITICAL, b"FAILSAFE leader lost: HOLD"))  # the loop's own
+    from_reader("PARAM_SET refused")  # a reader thread, mid-tick
+    send(enc.heartbeat_encode(10, 3, 0, 0, 0))
+    feed.record(20, 0, None, None)
+    feed.start_tick()
+    feed.record(40, 0, None, None)
+    assert written == [("usv/2/log", 20, "mode HOLD"), ("usv/2/log", 20, "FAILSAFE leader lost: HOLD"),
+                       ("usv/2/log", 40, "PARAM_SET refused")]
+    assert len(sent) == 4, "every message still goes out"
