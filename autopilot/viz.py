@@ -15,9 +15,10 @@ Topics (per vessel <id>; the same names in the MCAP and in the live view):
                                             failsafes and their end, arming, pre-arm refusals ...
 
 Rates: fix, tf and scene at ``VIZ_RATE_HZ`` (10 Hz) of sim time, the GLOBAL_POSITION_INT stream's
-default rate, decimated from the loop (50 Hz) so the loop builds no more than it needs; log at once
-(each STATUSTEXT is written in the tick that follows it). The messages are built into objects kept
-for the whole run (one per topic, fields overwritten): no schema object is allocated per tick.
+default rate, decimated from the loop (50 Hz) so the loop builds no more than it needs; log for
+every STATUSTEXT (in the tick that sends it, or the next one for another thread's: ViewerFeed).
+The messages are built into objects kept for the whole run (one per topic, fields overwritten):
+no schema object is allocated per tick.
 
 Frames: ``map`` is ENU (x east, y north, z up: ROS REP-103/105, Foxglove's 3D default) at the
 local frame's geodetic origin; ``usv_<id>`` is the hull's body frame FLU (x forward, y left, z up).
