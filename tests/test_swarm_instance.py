@@ -42,7 +42,10 @@ def test_vessel_files_carry_the_instance_ports_outputs_home_and_param_dir(tmp_pa
         assert c["zenoh"]["endpoint"] == f"tcp/127.0.0.1:{ports.zenoh_port}"
         assert c["paths"]["param_file"] == str(tmp_path / "instance-2" / f"params-{vid}.json")
         assert (c["geodesy"]["origin_lat_deg"], c["geodesy"]["origin_lon_deg"]) == (-35.3632, 149.1652)
-    assert cfg[2]["mavlink"]["endpoints"][3] == "udpin:127.0.0.1:31202"
+    assert cfg[2]["mavlink"]["endpoints"][3:] == ["tcpin:127.0.0.1:5781", "udpin:127.0.0.1:31202"]
+    # ArduPilot's TCP layout: 5760 + 10 I + sysid - 1, the leader (sysid 1) first
+    assert [ports.tcp_port(v) for v in (1, 2, 4, 10, 11)] == [5780, 5781, 5783, 5789, None]
+    assert "tcpin:127.0.0.1:5780" in cfg[1]["mavlink"]["endpoints"]
     assert "udpout:127.0.0.1:31204" in cfg[1]["mavlink"]["endpoints"], "the leader sends to each peer port"
     assert abs(scn.leader_path.state(0.0)[2]) < 1e-9, "heading 0: the leader starts northbound"
 
@@ -93,3 +96,13 @@ def test_parameters_persist_per_instance_and_wipe_resets_them(tmp_path):
     assert parameter_dir(log, 0, None, wipe=True) != d and (d / "params-2.json").exists(), "another instance's"
     parameter_dir(log, 1, None, wipe=True)
     assert not (d / "params-2.json").exists(), "-w resets this instance's parameters"
+
+
+def test_a_taken_tcp_port_is_port_busy_naming_the_vessel():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        port = s.getsockname()[1]
+        ports = InstancePorts.of(0, 14550, 7447, 15600, tcp_base=port - 1)  # sysid 2 on the taken port
+        with pytest.raises(PortBusy, match=f"vessel 2's MAVLink TCP port {port} is in use"):
+            ports.check_tcp_free([2])
