@@ -1,0 +1,154 @@
+"""Many runs of one scenario at once: ``simulate_batch`` integrates R runs that share their
+structure (same scenario, leader, rates, loads, controller branches) and differ in the follower
+poses and slots, in any numeric controller row (a parameter grid) and in the [verdict] bounds, as
+one numpy state array of L = R x N lanes (N followers per run; lane r N + i is follower i of run r).
+
+The time line of each tick is simulator.py's, step by step: leader at t_k, loads at t_k, the
+divergence check (per run: a diverged run stops being recorded at that tick, exactly where its
+one-run simulation stops; its lanes are zeroed so they trip no bound again), the controllers
+(autopilot/control/batch.py: FormationController over lanes), the record, then the plant's
+RK4 steps with the command held through the thrusters. Same functions, wider arrays: the results
+equal ``simulate`` per run to the last bit but for the status field dist_m (tests/test_batch.py).
+
+Not vectorized (``fallback_reason`` names it; callers then use the one-run path): the own-state
+sensor models ([impairments.own_state]), the leader link ([impairments.leader_link]), the
+navigation filter (NAV_ENABLE) and the sea loads (waves, wind, current: loads vectorized over
+vessels already, but not checked bit-equal yet). Thruster lag/slew and model mismatch are.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from autopilot.control.batch import STATUS_FIELDS, BatchController, BatchParams
+
+from sitl_plant.physics.actuators import Thrusters
+from sitl_plant.physics.environment import build_loads
+from sitl_plant.physics.hull import hull_rhs, rk4_step
+from sitl_plant.scenario import Scenario
+from sitl_plant.verdict import divergence
+
+from .simulator import SimResult
+
+# the status fields sitl_plant/metrics.py reads: a study records only these (memory: 8 B x K x L each)
+METRIC_STATUS = ("dist_m", "angle_rad", "gamma_u_ms", "gamma_v_ms", "sat_u", "sat_r")
+
+
+def fallback_reason(scn: Scenario) -> str | None:
+    """Why this scenario must take the one-run path (None: the batch engine runs it)."""
+    imp = scn.impairments
+    if imp.own_state.enabled:
+        return "own-state sensor model ([impairments.own_state]) not vectorized"
+    if imp.leader_link.enabled:
+        return "leader link model ([impairments.leader_link]) not vectorized"
+    if scn.controller.nav_enable:
+        return "navigation filter (NAV_ENABLE) not vectorized"
+    if any(scn.environment.get(k, {}).get("enabled", False) for k in ("waves", "wind", "current")):
+        return "sea loads (waves, wind, current) not checked bit-equal in the batch engine"
+    return None
+
+
+_PER_RUN_FOLLOWER_KEYS = ("x_m", "y_m", "psi_rad", "u_ms", "v_ms", "r_rads", "dist_m", "angle_rad")
+
+
+def batch_key(scn: Scenario) -> str:
+    """Runs with equal keys can share a batch: the resolved scenario without what may differ per
+    run (follower poses and slots, numeric controller rows, [verdict], [impairments.model])."""
+    import json
+
+    from autopilot.control.batch import STRUCTURAL
+
+    doc = {k: v for k, v in scn.raw.items() if k not in ("controller", "verdict", "preset")}
+    doc["followers"] = [{k: v for k, v in f.items() if k not in _PER_RUN_FOLLOWER_KEYS} for f in scn.raw["followers"]]
+    doc["impairments"] = {k: v for k, v in scn.raw.get("impairments", {}).items() if k != "model"}
+    doc["structure"] = {k: int(getattr(scn.controller, k)) for k in STRUCTURAL}
+    return json.dumps(doc, sort_keys=True, default=str)
+
+
+def simulate_batch(scns: list[Scenario], status_fields: tuple[str, ...] | None = METRIC_STATUS) -> list[SimResult]:
+    """One SimResult per scenario, as ``simulate(scn)`` gives it (status: only ``status_fields``,
+    all when None; measured = None: the controllers saw the truth)."""
+    run = _BatchRun(scns, status_fields)
+    with np.errstate(all="ignore"):  # a diverging run overflows in its own lanes only
+        for k in range(run.ticks):
+            run.tick(k)
+    return run.results()
+
+
+class _BatchRun:
+    def __init__(self, scns: list[Scenario], status_fields) -> None:
+        ref = self.scn = scns[0]
+        key = batch_key(ref)
+        for s in scns:
+            why = fallback_reason(s)
+            if why:
+                raise ValueError(f"batch: {why}")
+            if batch_key(s) != key:
+                raise ValueError(f"batch: {s.name} differs from {ref.name} in its structure (batch_key)")
+        self.scns, self.r, n = scns, len(scns), len(ref.followers)
+        self.n, lanes = n, len(scns) * n
+        self.ctrl = BatchController(BatchParams([s.follower_controller() for s in scns for _ in s.followers]))
+        self.geom = tuple(np.array([getattr(f.geometry, k) for s in scns for f in s.followers])
+                          for k in ("dist_m", "angle_rad", "dist_rate_ms", "angle_rate_rads"))
+        self.x = np.array([f.initial.as_tuple() for s in scns for f in s.followers], dtype=float)
+        self.loads = build_loads(ref.environment_config(), ref.hull, ref.geometry, lanes)
+        self.thrusters = Thrusters(ref.impairments.thrusters, lanes, ref.physics_step_s)
+        self.bounds = np.array([[s.verdict.diverge_speed_ms, s.verdict.diverge_yaw_rate_rads, s.verdict.diverge_range_m]
+                                for s in scns for _ in s.followers])
+        self.ticks = int(math.floor(ref.duration_s / ref.control_period_s + 1e-9)) + 1
+        self.fields = STATUS_FIELDS if status_fields is None else tuple(status_fields)
+        self._cols = [STATUS_FIELDS.index(f) for f in self.fields]
+        k = self.ticks
+        self.t_rec, self.lead_rec = np.full(k, np.nan), np.full((k, 6), np.nan)
+        self.x_rec, self.tau_rec = np.full((k, lanes, 6), np.nan), np.full((k, lanes, 2), np.nan)
+        self.w_rec, self.st_rec = np.full((k, lanes, 3), np.nan), np.full((k, len(self.fields), lanes), np.nan)
+        self.k_end = [self.ticks] * self.r
+        self.failure: list[tuple[str, float] | None] = [None] * self.r
+
+    def tick(self, k: int) -> None:
+        scn, period = self.scn, self.scn.control_period_s
+        t = k * period
+        lead = scn.leader_path.state(t)
+        w = self.loads(t, self.x)
+        self._check_divergence(k, t)
+        tau, status = self.ctrl.update(period, self.x, lead, self.geom, w)
+        self.t_rec[k], self.lead_rec[k], self.x_rec[k] = t, lead, self.x
+        self.tau_rec[k], self.w_rec[k], self.st_rec[k] = tau, w, status[self._cols]
+        if k < self.ticks - 1:
+            self._integrate(t, tau)
+
+    def _check_divergence(self, k: int, t: float) -> None:
+        """simulator.py's divergence check per run; the fast path over every lane at once."""
+        a = np.abs(self.x)
+        ok = (np.maximum(a[:, 3], a[:, 4]) <= self.bounds[:, 0]) & (a[:, 5] <= self.bounds[:, 1]) \
+            & (np.maximum(a[:, 0], a[:, 1]) <= self.bounds[:, 2])
+        if ok.all():
+            return
+        for r in np.unique(np.nonzero(~ok)[0] // self.n):
+            sl = slice(r * self.n, (r + 1) * self.n)
+            if self.failure[r] is None:
+                self.failure[r], self.k_end[r] = (divergence(self.x[sl], self.scns[r].verdict), t), k
+            self.x[sl] = 0.0  # out of the study from here on; keeps its lanes off the slow path
+
+    def _integrate(self, t: float, tau: np.ndarray) -> None:
+        h, loads, hull = self.scn.physics_step_s, self.loads, self.scn.hull
+        for j in range(self.scn.physics_per_tick):
+            applied = self.thrusters.step(tau)
+            self.x = rk4_step(lambda tt, xs: hull_rhs(xs, applied, loads(tt, xs), hull), t + j * h, self.x, h)
+
+    def results(self) -> list[SimResult]:
+        out = []
+        for r, scn in enumerate(self.scns):
+            k, sl = self.k_end[r], slice(r * self.n, (r + 1) * self.n)
+            failure, t_fail = self.failure[r] if self.failure[r] else (None, None)
+            status = {f: self.st_rec[:k, j, sl] for j, f in enumerate(self.fields)}
+            out.append(SimResult(
+                scenario=scn.name, t_s=self.t_rec[:k], leader=self.lead_rec[:k],
+                follower_ids=[f.vessel_id for f in scn.followers], state=self.x_rec[:k, sl], tau=self.tau_rec[:k, sl],
+                loads=self.w_rec[:k, sl], status=status, stable=failure is None, failure=failure,
+                failure_time_s=t_fail, measured=None,
+                meta={"control_rate_hz": scn.control_rate_hz, "physics_step_s": scn.physics_step_s,
+                      "duration_s": scn.duration_s, "batch_runs": self.r}))
+        return out

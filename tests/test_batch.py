@@ -1,0 +1,99 @@
+"""The batch engine (sitl_plant/study/batch_sim.py, autopilot/control/batch.py) against the
+one-run path: the same runs give the same numbers (1e-9 relative; in practice bit-equal but for
+the status field dist_m, see batch_math.py), the same metrics and the same verdicts."""
+
+import math
+import random
+
+import numpy as np
+import pytest
+
+from autopilot.control import batch_math as bm
+from sitl_plant.scenario import resolve
+from sitl_plant.study.batch_sim import fallback_reason, simulate_batch
+from sitl_plant.study.plan import _random_pose
+from sitl_plant.study.simulator import simulate
+
+REL = 1e-9
+
+
+def _close(a, b, what):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    assert a.shape == b.shape, what
+    fin = np.isfinite(a)
+    assert np.array_equal(fin, np.isfinite(b)), what
+    scale = np.maximum(np.abs(a[fin]), 1e-300)
+    worst = float(np.max(np.abs(a[fin] - b[fin]) / scale)) if fin.any() else 0.0
+    assert worst <= REL or np.allclose(a[fin], b[fin], rtol=REL, atol=1e-12), f"{what}: {worst:.3g} relative"
+
+
+def _scenarios(name, preset, duration_s, n_poses=2, extra=()):
+    rng = random.Random(7)
+    sets = [list(_random_pose(name, rng)) for _ in range(n_poses)] + [[], ["controller.cp_offset_m=4"]]
+    return [resolve(name, preset, s + [f"duration_s={duration_s}", *extra]) for s in sets]
+
+
+@pytest.mark.parametrize("name", ["paper-line", "paper-circle"])
+@pytest.mark.parametrize("preset, duration_s", [("practical", 25.0), ("paper", 2.0)])
+def test_batch_equals_one_run_path(name, preset, duration_s):
+    scns = _scenarios(name, preset, duration_s)
+    batch = simulate_batch(scns, status_fields=None)
+    for scn, b in zip(scns, batch):
+        a = simulate(scn)
+        assert (a.stable, a.failure, len(a.t_s)) == (b.stable, b.failure, len(b.t_s))
+        for field in ("t_s", "leader", "state", "tau", "loads"):
+            _close(getattr(a, field), getattr(b, field), field)
+        for key, series in a.status.items():
+            _close(series, b.status[key], f"status {key}")
+
+
+def test_batch_metrics_and_verdicts_equal():
+    from sitl_plant.metrics import controller_label, run_metrics
+
+    scns = _scenarios("paper-line", "practical", 30.0, extra=["impairments.thrusters.enabled=true",
+                                                               "controller.act_lag_u_s=0.5", "controller.act_lag_r_s=0.5"])
+    for scn, b in zip(scns, simulate_batch(scns)):
+        ma = run_metrics(simulate(scn), scn, controller_label(scn.controller))
+        mb = run_metrics(b, scn, controller_label(scn.controller))
+        assert (ma["verdict"], ma["stable"], ma["implausible"]) == (mb["verdict"], mb["stable"], mb["implausible"])
+        for vid, va in ma["vessels"].items():
+            for key, x in va.items():
+                y = mb["vessels"][vid][key]
+                assert (x is None) == (y is None) and (x is None or isinstance(x, bool) and x == y
+                                                       or math.isclose(x, y, rel_tol=REL, abs_tol=1e-12)), key
+
+
+def test_a_diverging_run_stops_where_its_one_run_simulation_stops():
+    """Run 0 counts 1 m/s as diverged ([verdict] bounds are per run); run 1 is unaffected."""
+    scns = [resolve("paper-line", "practical", ["duration_s=10", "verdict.diverge_speed_ms=1"]),
+            resolve("paper-line", "practical", ["duration_s=10"])]
+    one = [simulate(scn) for scn in scns]
+    for a, b in zip(one, simulate_batch(scns, status_fields=None)):
+        assert (a.stable, a.failure, a.failure_time_s, len(a.t_s)) == (b.stable, b.failure, b.failure_time_s, len(b.t_s))
+        _close(a.state, b.state, "state")
+    assert [a.stable for a in one] == [False, True]
+
+
+def test_a_batch_refuses_runs_of_another_structure():
+    with pytest.raises(ValueError, match="structure"):
+        simulate_batch([resolve("paper-line", "practical"), resolve("paper-line", "practical", ["control.rate_hz=25"])])
+
+
+def test_kernels_give_the_scalar_bits():
+    rng = np.random.default_rng(3)
+    x = np.concatenate([rng.uniform(-50, 50, 20000), [math.pi, -math.pi, 3 * math.pi, -3 * math.pi, 0.0, -0.0]])
+    from autopilot.control.geometry import wrap_pi
+
+    assert np.array_equal(bm.wrap_pi(x), [wrap_pi(v) for v in x])
+    for f, g in ((np.cos, math.cos), (np.sin, math.sin), (np.exp, math.exp)):
+        assert np.array_equal(f(x[:5000] / 10), [g(v / 10) for v in x[:5000]]), f.__name__
+    assert np.array_equal(np.arctan2(x[:5000], x[5000:10000]), [math.atan2(a, b) for a, b in zip(x[:5000], x[5000:10000])])
+
+
+def test_features_not_vectorized_are_named():
+    assert fallback_reason(resolve("paper-line", "practical")) is None
+    assert "own-state" in fallback_reason(resolve("paper-line", "practical", ["impairments.own_state.enabled=true"]))
+    assert "leader link" in fallback_reason(resolve("paper-line", "practical", ["impairments.leader_link.enabled=true"]))
+    assert "NAV_ENABLE" in fallback_reason(resolve("paper-line", "practical", ["controller.nav_enable=1"]))
+    with pytest.raises(ValueError, match="NAV_ENABLE"):
+        simulate_batch([resolve("paper-line", "practical", ["controller.nav_enable=1"])])
