@@ -2,6 +2,7 @@
 one-run path: the same runs give the same numbers (1e-9 relative; in practice bit-equal but for
 the status field dist_m, see batch_math.py), the same metrics and the same verdicts."""
 
+import dataclasses
 import math
 import random
 
@@ -97,3 +98,35 @@ def test_features_not_vectorized_are_named():
     assert "NAV_ENABLE" in fallback_reason(resolve("paper-line", "practical", ["controller.nav_enable=1"]))
     with pytest.raises(ValueError, match="NAV_ENABLE"):
         simulate_batch([resolve("paper-line", "practical", ["controller.nav_enable=1"])])
+
+
+def _same_metrics(a, b, where=""):
+    if isinstance(a, dict):
+        assert a.keys() == b.keys() and list(a) == list(b), where
+        for k in a:
+            _same_metrics(a[k], b[k], f"{where}.{k}")
+    elif isinstance(a, list):
+        assert len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b)):
+            _same_metrics(x, y, f"{where}[{i}]")
+    elif isinstance(a, float) and not isinstance(a, bool):
+        assert math.isclose(a, b, rel_tol=REL, abs_tol=1e-12) or (math.isnan(a) and math.isnan(b)), where
+    else:
+        assert a == b, where
+
+
+def test_a_robustness_plan_through_the_batch_engine_gives_the_one_run_metrics(capsys):
+    """Batched cells (nominal, lag-0.5) and a fallback one (own-rtk), both laws, both scenarios."""
+    from sitl_plant.study import robustness
+    from sitl_plant.study.batch_jobs import plan_tasks, run_jobs
+    from sitl_plant.study.runner import run_job
+
+    jobs = [dataclasses.replace(j, sets=j.sets + ("duration_s=24",))
+            for j in robustness.plan(["nominal", "lag-0.5", "own-rtk"], poses=2, quick=True)]
+    tasks, why = plan_tasks(jobs, workers=2)
+    assert sum(len(t.jobs) for t in tasks if t.batched) == 16 and why == {
+        "own-state sensor model ([impairments.own_state]) not vectorized": 8}
+    batched = run_jobs(jobs, workers=2, label="robustness")
+    assert "16 runs in" in capsys.readouterr().err
+    for job, mb in zip(jobs, batched):
+        _same_metrics(run_job(job), mb, job.tag["cell"])

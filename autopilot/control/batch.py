@@ -98,7 +98,7 @@ class BatchController:
             for n, old in saved.items():
                 np.copyto(getattr(self, n), old, where=~active)
             status[:, ~active] = _fault_column(False)[:, None]
-        return status[20:22].T.copy(), status
+        return status[20:22].T, status  # tau (L, 2), Fortran order: contiguous columns
 
     def _update(self, dt, own, leader, geom, dist):
         p = self.params

@@ -50,19 +50,21 @@ def fallback_reason(scn: Scenario) -> str | None:
     return None
 
 
-_PER_RUN_FOLLOWER_KEYS = ("x_m", "y_m", "psi_rad", "u_ms", "v_ms", "r_rads", "dist_m", "angle_rad")
+PER_RUN_FOLLOWER_KEYS = ("x_m", "y_m", "psi_rad", "u_ms", "v_ms", "r_rads", "dist_m", "angle_rad")
 
 
 def batch_key(scn: Scenario) -> str:
     """Runs with equal keys can share a batch: the resolved scenario without what may differ per
-    run (follower poses and slots, numeric controller rows, [verdict], [impairments.model])."""
+    run (follower poses and slots, numeric controller rows, [verdict], [impairments.model], seeds)."""
     import json
 
     from autopilot.control.batch import STRUCTURAL
 
     doc = {k: v for k, v in scn.raw.items() if k not in ("controller", "verdict", "preset")}
-    doc["followers"] = [{k: v for k, v in f.items() if k not in _PER_RUN_FOLLOWER_KEYS} for f in scn.raw["followers"]]
-    doc["impairments"] = {k: v for k, v in scn.raw.get("impairments", {}).items() if k != "model"}
+    doc["followers"] = [{k: v for k, v in f.items() if k not in PER_RUN_FOLLOWER_KEYS} for f in scn.raw["followers"]]
+    # the sensing and link models' seeds: per run (those models, when on, take the one-run path)
+    doc["impairments"] = {k: {f: x for f, x in v.items() if f != "seed"} if isinstance(v, dict) else v
+                          for k, v in scn.raw.get("impairments", {}).items() if k != "model"}
     doc["structure"] = {k: int(getattr(scn.controller, k)) for k in STRUCTURAL}
     return json.dumps(doc, sort_keys=True, default=str)
 
@@ -92,7 +94,9 @@ class _BatchRun:
         self.ctrl = BatchController(BatchParams([s.follower_controller() for s in scns for _ in s.followers]))
         self.geom = tuple(np.array([getattr(f.geometry, k) for s in scns for f in s.followers])
                           for k in ("dist_m", "angle_rad", "dist_rate_ms", "angle_rate_rads"))
-        self.x = np.array([f.initial.as_tuple() for s in scns for f in s.followers], dtype=float)
+        # Fortran order: each state column (x, y, psi, u, v, r over the lanes) is contiguous, so
+        # hull_rhs and the controller's column reads run at memory speed (same arithmetic, same bits)
+        self.x = np.asfortranarray([f.initial.as_tuple() for s in scns for f in s.followers], dtype=float)
         self.loads = build_loads(ref.environment_config(), ref.hull, ref.geometry, lanes)
         self.thrusters = Thrusters(ref.impairments.thrusters, lanes, ref.physics_step_s)
         self.bounds = np.array([[s.verdict.diverge_speed_ms, s.verdict.diverge_yaw_rate_rads, s.verdict.diverge_range_m]

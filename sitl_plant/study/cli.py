@@ -1,8 +1,8 @@
 """``usv-sim``: in-process simulation of formation scenarios.
 
     usv-sim run SCENARIO [--preset paper|practical] [--set key=value ...] --out DIR
-    usv-sim reproduce --out DIR [--jobs N] [--quick] [--robustness]
-    usv-sim robustness --out DIR [--jobs N] [--quick] [--cells a,b] [--poses N]
+    usv-sim reproduce --out DIR [--jobs N] [--quick] [--robustness] [--engine batch|one-run]
+    usv-sim robustness --out DIR [--jobs N] [--quick] [--cells a,b] [--poses N] [--engine batch|one-run]
     usv-sim list                 built-in scenarios and their presets
     usv-sim params               the controller parameter table (markdown)
 
@@ -57,7 +57,7 @@ def cmd_run(args) -> int:
 def cmd_reproduce(args) -> int:
     from .reproduce import reproduce
 
-    return reproduce(args.out, jobs=args.jobs, quick=args.quick, robustness=args.robustness)
+    return reproduce(args.out, jobs=args.jobs, quick=args.quick, robustness=args.robustness, engine=args.engine)
 
 
 def cmd_robustness(args) -> int:
@@ -65,7 +65,8 @@ def cmd_robustness(args) -> int:
 
     cells = [c.strip() for c in args.cells.split(",")] if args.cells else None
     try:
-        return robustness(args.out, jobs=args.jobs, quick=args.quick, cells=cells, poses=args.poses)
+        return robustness(args.out, jobs=args.jobs, quick=args.quick, cells=cells, poses=args.poses,
+                          engine=args.engine)
     except ValueError as exc:
         print(f"usv-sim: error: {exc}", file=sys.stderr)
         return 2
@@ -86,6 +87,12 @@ def cmd_params(args) -> int:
     return 0
 
 
+def _engine_flag(ap) -> None:
+    ap.add_argument("--engine", choices=("batch", "one-run"), default="batch",
+                    help="batch: runs that share a scenario integrate together (sitl_plant/study/batch_jobs.py; "
+                         "runs that cannot are named on stderr); one-run: every run alone")
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = Parser(prog="usv-sim", description=__doc__.split("\n\n")[0])
     add_version_flag(ap)
@@ -103,6 +110,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", type=positive_int, default=None, help="worker processes (default: all cores)")
     p.add_argument("--quick", action="store_true", help="shorter runs and fewer sweep points (smoke test)")
     p.add_argument("--robustness", action="store_true", help="also the robustness envelope (section 7; long)")
+    _engine_flag(p)
     p.set_defaults(fn=cmd_reproduce)
     b = sub.add_parser("robustness", help="success rate and errors under impairments, random poses -> ROBUSTNESS.md")
     b.add_argument("--out", required=True)
@@ -110,6 +118,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--quick", action="store_true", help="2 poses per cell, 40 s runs (smoke test)")
     b.add_argument("--cells", default=None, help="comma-separated cells (default: all; see robustness_cells.py)")
     b.add_argument("--poses", type=positive_int, default=None, help="random poses per cell and scenario (default 50; quick 2)")
+    _engine_flag(b)
     b.set_defaults(fn=cmd_robustness)
     sub.add_parser("list", help="built-in scenarios").set_defaults(fn=cmd_list)
     sub.add_parser("params", help="controller parameter table").set_defaults(fn=cmd_params)

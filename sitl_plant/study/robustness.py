@@ -15,13 +15,12 @@ import os
 import random
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
+from .batch_jobs import run_jobs
 from .plan import QUICK_DURATION_S, SCENARIOS, _random_pose
-from .progress import progress as _progress
 from .robustness_cells import CELLS, CELLS_BY_NAME, LAWS
-from .runner import Job, clean_json, run_job
+from .runner import Job, clean_json
 
 POSES = 50
 QUICK_POSES = 2
@@ -47,7 +46,9 @@ def plan(cells: list[str], poses: int, quick: bool) -> list[Job]:
 
 
 def robustness(out_dir: str, jobs: int | None = None, quick: bool = False, cells: list[str] | None = None,
-               poses: int | None = None) -> int:
+               poses: int | None = None, engine: str = "batch") -> int:
+    """The envelope -> ROBUSTNESS.md; the runs of a cell that share a scenario run as one batch
+    (batch_jobs.py) unless the cell needs a feature the batch engine has not vectorized."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     names = cells or [c.name for c in CELLS]
@@ -58,14 +59,7 @@ def robustness(out_dir: str, jobs: int | None = None, quick: bool = False, cells
     workers = jobs or os.cpu_count() or 1
     sys.stderr.write(f"robustness: {len(runs)} runs on {workers} worker(s) -> {out}\n")
     t0 = time.time()
-    results: list = [None] * len(runs)
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        futs = {pool.submit(run_job, j): k for k, j in enumerate(runs)}
-        for i, fut in enumerate(as_completed(futs), 1):
-            results[futs[fut]] = fut.result()
-            _progress(i, len(runs), t0, "robustness")
-    if sys.stderr.isatty():
-        sys.stderr.write("\n")
+    results = run_jobs(runs, workers, "robustness", engine=engine)
     (out / "robustness.json").write_text(json.dumps(clean_json(results), indent=1) + "\n")
     from .robustness_report import write_robustness
 

@@ -1,0 +1,120 @@
+"""A study's ``Job``s on a process pool, the ones that share a scenario batched together.
+
+``run_jobs(jobs, workers)`` returns what ``[run_job(j) for j in jobs]`` returns (same metrics,
+same verdicts, same order), faster: jobs that differ only in what may vary within a batch
+(follower poses and slots, float controller rows, [verdict], [impairments.model]; batch_sim.py)
+are grouped, cut into chunks of at most ``CHUNK_RUNS`` runs (and at least one chunk per worker),
+and each chunk is one ``simulate_batch`` in a worker. Everything else takes the one-run path,
+explicitly: a job that writes files (out_dir: time series and figures), a group of one, and a
+group whose scenario needs a feature the batch engine has not vectorized
+(batch_sim.fallback_reason: own-state sensing, the leader link, NAV_ENABLE, sea loads); the
+counts and the reasons go to stderr. ``engine="one-run"`` runs every job one at a time (the
+old path, kept for comparison).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections import Counter
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+
+from autopilot.control.params import PARAMS_BY_NAME
+
+from sitl_plant.metrics import controller_label, run_metrics
+from sitl_plant.scenario import resolve
+
+from .batch_sim import PER_RUN_FOLLOWER_KEYS, fallback_reason, simulate_batch
+from .progress import progress as _progress
+from .runner import Job, run_job
+
+CHUNK_RUNS = 250  # runs per batch: ~270 MB of records for 80 s at 50 Hz, 2 followers
+ENGINES = ("batch", "one-run")
+
+
+@dataclass(frozen=True)
+class Task:
+    indices: tuple[int, ...]  # positions in the study's job list
+    jobs: tuple[Job, ...]
+    batched: bool
+
+
+def _per_run(assignment: str) -> bool:
+    """Whether a --set may differ between the runs of one batch."""
+    parts = assignment.split("=", 1)[0].strip().split(".")
+    if parts[0] == "followers":
+        return parts[-1] in PER_RUN_FOLLOWER_KEYS
+    if parts[0] == "verdict" or parts[:2] == ["impairments", "model"] or parts[0] == "impairments" and parts[-1] == "seed":
+        return True
+    spec = PARAMS_BY_NAME.get(parts[-1].upper()) if parts[0] == "controller" and len(parts) == 2 else None
+    return spec is not None and spec.kind is float
+
+
+def plan_tasks(jobs: list[Job], workers: int, chunk_runs: int = CHUNK_RUNS,
+               engine: str = "batch") -> tuple[list[Task], Counter]:
+    """The pool's tasks, and why runs took the one-run path (reason -> runs)."""
+    singles, why = [], Counter()
+    groups: dict[tuple, list[int]] = {}
+    for i, job in enumerate(jobs):
+        if engine != "batch" or job.out_dir:
+            singles.append(i)
+            why["one-run engine" if engine != "batch" else "writes time series and figures"] += 1
+            continue
+        groups.setdefault((job.scenario, job.preset, tuple(s for s in job.sets if not _per_run(s))), []).append(i)
+    tasks = []
+    for idx in groups.values():
+        reason = "a group of one" if len(idx) < 2 else fallback_reason(resolve(jobs[idx[0]].scenario, jobs[idx[0]].preset,
+                                                                            list(jobs[idx[0]].sets)))
+        if reason:
+            singles += idx
+            why[reason] += len(idx)
+            continue
+        n_chunks = max(math.ceil(len(idx) / chunk_runs), min(workers, len(idx) // 2))
+        size = math.ceil(len(idx) / n_chunks)
+        for c in range(0, len(idx), size):
+            part = tuple(idx[c:c + size])
+            tasks.append(Task(part, tuple(jobs[k] for k in part), True))
+    tasks += [Task((i,), (jobs[i],), False) for i in sorted(singles)]
+    return tasks, why
+
+
+def run_task(task: Task) -> list[dict]:
+    """A task's metrics, in its order (a worker's entry point)."""
+    if not task.batched:
+        return [run_job(j) for j in task.jobs]
+    scns = [resolve(j.scenario, j.preset, list(j.sets)) for j in task.jobs]
+    try:
+        results = simulate_batch(scns)
+    except ValueError:  # not one structure after all (batch_key): one run at a time
+        return [run_job(j) for j in task.jobs]
+    out = []
+    for job, scn, res in zip(task.jobs, scns, results):
+        metrics = run_metrics(res, scn, controller_label(scn.controller))
+        metrics["preset"] = job.preset  # the keys and order of runner.run_job
+        metrics["overrides"] = list(job.sets)
+        metrics["tag"] = dict(job.tag)
+        out.append(metrics)
+    return out
+
+
+def run_jobs(jobs: list[Job], workers: int, label: str, engine: str = "batch") -> list[dict]:
+    """Every job's metrics in job order, on ``workers`` processes, with a progress line."""
+    tasks, why = plan_tasks(jobs, workers, engine=engine)
+    batched = sum(len(t.jobs) for t in tasks if t.batched)
+    sys.stderr.write(f"{label}: {batched} runs in {sum(t.batched for t in tasks)} batch(es), "
+                     f"{len(jobs) - batched} on the one-run path"
+                     + "".join(f"\n  one-run: {n} ({reason})" for reason, n in why.items()) + "\n")
+    results: list = [None] * len(jobs)
+    t0, done = time.time(), 0
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futs = {pool.submit(run_task, t): t for t in tasks}
+        for fut in as_completed(futs):
+            for k, metrics in zip(futs[fut].indices, fut.result()):
+                results[k] = metrics
+            done += len(futs[fut].indices)
+            _progress(done, len(jobs), t0, label)
+    if sys.stderr.isatty():
+        sys.stderr.write("\n")
+    return results
