@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from autopilot.control.geometry import wrap_pi
+from autopilot.control.batch_math import wrap_pi as wrap_pi_array
 
 from sitl_plant.verdict import implausible, steadiness, verdict
 
@@ -39,7 +39,7 @@ def _f(x) -> float | None:
 def vessel_metrics(t, dist_m, angle_rad, dist_d_m, angle_d_rad, state, tau, settle_dist_m: float = SETTLE_DIST_M,
                    window_s: float = RMS_WINDOW_S) -> dict:
     e_l = np.abs(dist_m - dist_d_m)
-    e_a = np.abs(np.array([wrap_pi(a - angle_d_rad) for a in angle_rad]))
+    e_a = np.abs(wrap_pi_array(np.asarray(angle_rad, dtype=float) - angle_d_rad))  # wrap_pi's bits, vectorized
     window = t >= (t[-1] - window_s) if len(t) else np.zeros(0, bool)
     return {
         "peak_u": _f(np.max(np.abs(state[:, 3]))),

@@ -30,7 +30,7 @@ from .batch_sim import PER_RUN_FOLLOWER_KEYS, fallback_reason, simulate_batch
 from .progress import progress as _progress
 from .runner import Job, run_job
 
-CHUNK_RUNS = 250  # runs per batch: ~270 MB of records for 80 s at 50 Hz, 2 followers
+CHUNK_RUNS = 500  # runs per batch: ~550 MB of records for 80 s at 50 Hz, 2 followers; wider is cheaper per run
 ENGINES = ("batch", "one-run")
 
 
