@@ -24,7 +24,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from autopilot.control import VesselState, wrap_pi
+from autopilot.control.batch_math import wrap_pi as bm_wrap_pi
 
 
 def _alpha(dt_s: float, tau_s: float) -> float:
@@ -80,3 +83,49 @@ class Navigator:
             c, s = math.cos(psi + 0.5 * r * dt_s), math.sin(psi + 0.5 * r * dt_s)  # midpoint heading
             x, y, psi = x + dt_s * (c * u - s * v), y + dt_s * (s * u + c * v), wrap_pi(psi + r * dt_s)
         return VesselState(x, y, psi, u, v, r)
+
+
+class BatchNavigator:
+    """Navigator over L lanes at once (the batch studies of sitl_plant/study/batch_sim.py): the
+    same predict / correct / carry-forward arithmetic per lane, term by term (the same bits).
+    The NAV_* time constants and latency may differ per lane (scalars or (L,) arrays)."""
+
+    def __init__(self, pos_tau_s, hdg_tau_s, vel_tau_s, rate_tau_s, latency_s) -> None:
+        self.tau = (pos_tau_s, hdg_tau_s, vel_tau_s, rate_tau_s)
+        self.latency_s = latency_s
+        self.est = None  # (6, L): x, y, psi, u, v, r at the fixes' time
+
+    @classmethod
+    def from_batch_params(cls, p) -> "BatchNavigator | None":
+        """From autopilot.control.batch.BatchParams; None when NAV_ENABLE = 0."""
+        if not np.all(p.nav_enable):
+            return None
+        return cls(p.nav_pos_tau_s, p.nav_hdg_tau_s, p.nav_vel_tau_s, p.nav_rate_tau_s, p.nav_latency_s)
+
+    def update(self, dt_s: float, meas: np.ndarray) -> np.ndarray:
+        """meas (L, 6) -> the estimate (L, 6) the controllers get."""
+        m = [meas[:, j] for j in range(6)]
+        if self.est is None or not dt_s > 0.0:
+            self.est = [a.copy() for a in m]
+        else:
+            x, y, psi, u, v, r = self.est
+            c, s = np.cos(psi), np.sin(psi)
+            x, y, psi = x + dt_s * (c * u - s * v), y + dt_s * (s * u + c * v), psi + dt_s * r
+            with np.errstate(divide="ignore", invalid="ignore"):
+                a_p, a_h, a_v, a_r = (np.where(t <= 0.0, 1.0, 1.0 - np.exp(-dt_s / t)) for t in self.tau)
+            x = x + a_p * (m[0] - x)
+            y = y + a_p * (m[1] - y)
+            psi = bm_wrap_pi(psi + a_h * bm_wrap_pi(m[2] - psi))
+            u = u + a_v * (m[3] - u)
+            v = v + a_v * (m[4] - v)
+            r = r + a_r * (m[5] - r)
+            self.est = [x, y, psi, u, v, r]
+        return self._forward(self.latency_s)
+
+    def _forward(self, dt_s) -> np.ndarray:
+        x, y, psi, u, v, r = self.est
+        c, s = np.cos(psi + 0.5 * r * dt_s), np.sin(psi + 0.5 * r * dt_s)  # midpoint heading
+        on = np.asarray(dt_s) > 0.0
+        fwd = (np.where(on, x + dt_s * (c * u - s * v), x), np.where(on, y + dt_s * (s * u + c * v), y),
+               np.where(on, bm_wrap_pi(psi + r * dt_s), psi), u, v, r)
+        return np.asfortranarray(np.stack(np.broadcast_arrays(*fwd), axis=1))

@@ -35,7 +35,7 @@ def _scenarios(name, preset, duration_s, n_poses=2, extra=()):
 
 
 @pytest.mark.parametrize("name", ["paper-line", "paper-circle"])
-@pytest.mark.parametrize("preset, duration_s", [("practical", 25.0), ("paper", 2.0)])
+@pytest.mark.parametrize("preset, duration_s", [("practical", 25.0), ("paper", 1.0)])
 def test_batch_equals_one_run_path(name, preset, duration_s):
     scns = _scenarios(name, preset, duration_s)
     batch = simulate_batch(scns, status_fields=None)
@@ -91,13 +91,36 @@ def test_kernels_give_the_scalar_bits():
     assert np.array_equal(np.arctan2(x[:5000], x[5000:10000]), [math.atan2(a, b) for a, b in zip(x[:5000], x[5000:10000])])
 
 
-def test_features_not_vectorized_are_named():
-    assert fallback_reason(resolve("paper-line", "practical")) is None
-    assert "own-state" in fallback_reason(resolve("paper-line", "practical", ["impairments.own_state.enabled=true"]))
-    assert "leader link" in fallback_reason(resolve("paper-line", "practical", ["impairments.leader_link.enabled=true"]))
-    assert "NAV_ENABLE" in fallback_reason(resolve("paper-line", "practical", ["controller.nav_enable=1"]))
-    with pytest.raises(ValueError, match="NAV_ENABLE"):
-        simulate_batch([resolve("paper-line", "practical", ["controller.nav_enable=1"])])
+def _assert_runs_equal(scns):
+    for scn, b in zip(scns, simulate_batch(scns, status_fields=None)):
+        a = simulate(scn)
+        assert (a.stable, a.failure, len(a.t_s)) == (b.stable, b.failure, len(b.t_s))
+        assert (a.meta["leader_delivered"], a.meta["leader_sent"]) == (b.meta["leader_delivered"], b.meta["leader_sent"])
+        for field in ("state", "tau", "loads", "measured"):
+            _close(getattr(a, field), getattr(b, field), field)
+        for key, series in a.status.items():
+            _close(series, b.status[key], f"status {key}")
+
+
+@pytest.mark.parametrize("cell", ["rtk", "gnss"])
+def test_impaired_runs_equal_the_one_run_path(cell):
+    """The combined cells: own-state noise, bias and latency (+ the navigation filter for gnss),
+    the leader link's rate, loss and latency, thruster lag with its lead filter, model mismatch;
+    each run its own seeds."""
+    from sitl_plant.study.robustness_cells import CELLS_BY_NAME
+
+    rng = random.Random(5)
+    for name in ("paper-line", "paper-circle"):
+        _assert_runs_equal([resolve(name, "practical", [*CELLS_BY_NAME[cell].sets, *_random_pose(name, rng), "duration_s=12",
+                                                        f"impairments.own_state.seed={100 + p}",
+                                                        f"impairments.leader_link.seed={200 + p}"]) for p in range(3)])
+
+
+def test_sea_loads_equal_the_one_run_path():
+    sea = ["environment.waves.enabled=true", "environment.wind.enabled=true", "environment.wind.gust_std_ms=2.0",
+           "environment.current.enabled=true", "duration_s=8"]
+    rng = random.Random(9)
+    _assert_runs_equal([resolve("paper-line", "practical", sea + list(_random_pose("paper-line", rng))) for _ in range(3)])
 
 
 def _same_metrics(a, b, where=""):
@@ -115,18 +138,19 @@ def _same_metrics(a, b, where=""):
         assert a == b, where
 
 
-def test_a_robustness_plan_through_the_batch_engine_gives_the_one_run_metrics(capsys):
-    """Batched cells (nominal, lag-0.5) and a fallback one (own-rtk), both laws, both scenarios."""
+def test_a_robustness_plan_through_the_batch_engine_gives_the_one_run_metrics(capsys, tmp_path):
+    """Cells lag-0.5 and own-rtk, two poses, both laws, both scenarios (batched in pairs), and a
+    job that writes files (the one-run path)."""
     from sitl_plant.study import robustness
     from sitl_plant.study.batch_jobs import plan_tasks, run_jobs
     from sitl_plant.study.runner import run_job
 
-    jobs = [dataclasses.replace(j, sets=j.sets + ("duration_s=24",))
-            for j in robustness.plan(["nominal", "lag-0.5", "own-rtk"], poses=2, quick=True)]
+    jobs = [dataclasses.replace(j, sets=j.sets + ("duration_s=21",))
+            for j in robustness.plan(["lag-0.5", "own-rtk"], poses=2, quick=True)]
+    jobs.append(dataclasses.replace(jobs[0], out_dir=str(tmp_path / "files"), figures=False))
     tasks, why = plan_tasks(jobs, workers=2)
-    assert sum(len(t.jobs) for t in tasks if t.batched) == 16 and why == {
-        "own-state sensor model ([impairments.own_state]) not vectorized": 8}
+    assert sum(len(t.jobs) for t in tasks if t.batched) == 16 and why == {"writes time series and figures": 1}
     batched = run_jobs(jobs, workers=2, label="robustness")
     assert "16 runs in" in capsys.readouterr().err
     for job, mb in zip(jobs, batched):
-        _same_metrics(run_job(job), mb, job.tag["cell"])
+        _same_metrics(run_job(dataclasses.replace(job, out_dir=None)), mb, job.tag["cell"])

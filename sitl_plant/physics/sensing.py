@@ -56,3 +56,59 @@ class OwnStateSensor:
             x[i, 5] += c.yaw_rate_sigma_rads * white[5]
         self._last = x
         return x.copy()
+
+
+def _ieee_remainder(x: np.ndarray, y: float) -> np.ndarray:
+    """math.remainder(x, y) over arrays, CPython's algorithm (m_remainder), bit for bit."""
+    absx = np.abs(x)
+    m = np.fmod(absx, y)
+    c = y - m
+    tie = m - 2.0 * np.fmod(0.5 * (absx - m), y)
+    return np.copysign(1.0, x) * np.where(m < c, m, np.where(m > c, -c, tie))
+
+
+class BatchOwnStateSensor:
+    """OwnStateSensor for L lanes at once (the batch engine): lane j = follower i of a run with
+    seed s draws from ``default_rng([s, i])`` as the one-run sensor does, ``block`` measurements
+    at a time (one stream: drawing 8 x block at once gives the same numbers as 6 + 2 per
+    measurement). Same delay, noise and bias arithmetic, per lane; the same bits."""
+
+    def __init__(self, cfg: OwnStateNoise, seeds: list[int], follower_index: list[int], step_s: float,
+                 block: int = 256) -> None:
+        self.cfg, self.step_s, self.block = cfg, step_s, block
+        self.delay_steps = int(math.floor(cfg.latency_s / step_s + 1e-9)) if cfg.enabled else 0
+        self._hist: deque = deque(maxlen=self.delay_steps + 1)
+        self._rngs = [np.random.default_rng([s, i]) for s, i in zip(seeds, follower_index)]
+        self._bias = np.zeros((len(seeds), 2))
+        self._draws, self._next = None, block
+        self._last_t: float | None = None
+
+    def record(self, x: np.ndarray) -> None:
+        self._hist.append(np.array(x, dtype=float))
+
+    def _white(self) -> np.ndarray:
+        if self._next == self.block:
+            self._draws = np.stack([rng.standard_normal((self.block, 8)) for rng in self._rngs], axis=1)
+            self._next = 0
+        self._next += 1
+        return self._draws[self._next - 1]
+
+    def measure(self, t_s: float) -> np.ndarray:
+        c = self.cfg
+        if not c.enabled:
+            return self._hist[-1].copy()
+        if self._last_t is not None and t_s == self._last_t:
+            return self._last.copy()
+        x = np.array(self._hist[0], dtype=float, order="F")
+        dt = 0.0 if self._last_t is None else max(t_s - self._last_t, 0.0)
+        self._last_t = t_s
+        d = self._white()
+        self._bias = self._bias + c.position_walk_m_sqrt_s * math.sqrt(dt) * d[:, 6:8]
+        x[:, 0] += c.position_sigma_m * d[:, 0] + self._bias[:, 0]
+        x[:, 1] += c.position_sigma_m * d[:, 1] + self._bias[:, 1]
+        x[:, 2] = _ieee_remainder(x[:, 2] + c.heading_sigma_rad * d[:, 2], 2 * math.pi)
+        x[:, 3] += c.velocity_sigma_ms * d[:, 3]
+        x[:, 4] += c.velocity_sigma_ms * d[:, 4]
+        x[:, 5] += c.yaw_rate_sigma_rads * d[:, 5]
+        self._last = x
+        return x.copy()

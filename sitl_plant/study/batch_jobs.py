@@ -7,8 +7,7 @@ are grouped, cut into chunks of at most ``CHUNK_RUNS`` runs (and at least one ch
 and each chunk is one ``simulate_batch`` in a worker. Everything else takes the one-run path,
 explicitly: a job that writes files (out_dir: time series and figures), a group of one, and a
 group whose scenario needs a feature the batch engine has not vectorized
-(batch_sim.fallback_reason: own-state sensing, the leader link, NAV_ENABLE, sea loads); the
-counts and the reasons go to stderr. ``engine="one-run"`` runs every job one at a time (the
+(batch_sim.fallback_reason: none today); the counts and the reasons go to stderr. ``engine="one-run"`` runs every job one at a time (the
 old path, kept for comparison).
 """
 

@@ -10,10 +10,15 @@ one-run simulation stops; its lanes are zeroed so they trip no bound again), the
 RK4 steps with the command held through the thrusters. Same functions, wider arrays: the results
 equal ``simulate`` per run to the last bit but for the status field dist_m (tests/test_batch.py).
 
-Not vectorized (``fallback_reason`` names it; callers then use the one-run path): the own-state
-sensor models ([impairments.own_state]), the leader link ([impairments.leader_link]), the
-navigation filter (NAV_ENABLE) and the sea loads (waves, wind, current: loads vectorized over
-vessels already, but not checked bit-equal yet). Thruster lag/slew and model mismatch are.
+Impairments: the own-state sensor (physics/sensing.BatchOwnStateSensor: per-lane seeded
+streams, drawn in blocks), the navigation filter (autopilot/navigation.BatchNavigator), thruster
+lag and slew (physics/actuators.Thrusters, already vectorized) and model mismatch (per-lane
+controller rows) are vectorized; the leader link keeps one scalar ``LeaderFeed`` per lane, fed
+only on the ticks a message is sent or arrives, and extrapolates every lane's estimate at once
+(study/onboard.py BatchLeaderFeeds). The sea loads (waves, wind, current) were vectorized over
+vessels already and give the same bits for 2 or 2000 rows. Nothing falls back today
+(``fallback_reason``); study/batch_jobs.py still runs a job that writes files, or a group of
+one, on the one-run path.
 """
 
 from __future__ import annotations
@@ -23,13 +28,17 @@ import math
 import numpy as np
 
 from autopilot.control.batch import STATUS_FIELDS, BatchController, BatchParams
+from autopilot.geodesy import GeoOrigin
+from autopilot.navigation import BatchNavigator
 
 from sitl_plant.physics.actuators import Thrusters
 from sitl_plant.physics.environment import build_loads
 from sitl_plant.physics.hull import hull_rhs, rk4_step
+from sitl_plant.physics.sensing import BatchOwnStateSensor
 from sitl_plant.scenario import Scenario
 from sitl_plant.verdict import divergence
 
+from .onboard import BatchLeaderFeeds, LeaderFeed
 from .simulator import SimResult
 
 # the status fields sitl_plant/metrics.py reads: a study records only these (memory: 8 B x K x L each)
@@ -37,16 +46,9 @@ METRIC_STATUS = ("dist_m", "angle_rad", "gamma_u_ms", "gamma_v_ms", "sat_u", "sa
 
 
 def fallback_reason(scn: Scenario) -> str | None:
-    """Why this scenario must take the one-run path (None: the batch engine runs it)."""
-    imp = scn.impairments
-    if imp.own_state.enabled:
-        return "own-state sensor model ([impairments.own_state]) not vectorized"
-    if imp.leader_link.enabled:
-        return "leader link model ([impairments.leader_link]) not vectorized"
-    if scn.controller.nav_enable:
-        return "navigation filter (NAV_ENABLE) not vectorized"
-    if any(scn.environment.get(k, {}).get("enabled", False) for k in ("waves", "wind", "current")):
-        return "sea loads (waves, wind, current) not checked bit-equal in the batch engine"
+    """Why this scenario must take the one-run path, None when the batch engine runs it. Every
+    feature of simulator.py is vectorized today, so this is None; a model added to the one-run
+    path before the batch engine learns it names itself here (batch_jobs.py then falls back)."""
     return None
 
 
@@ -65,7 +67,7 @@ def batch_key(scn: Scenario) -> str:
     # the sensing and link models' seeds: per run (those models, when on, take the one-run path)
     doc["impairments"] = {k: {f: x for f, x in v.items() if f != "seed"} if isinstance(v, dict) else v
                           for k, v in scn.raw.get("impairments", {}).items() if k != "model"}
-    doc["structure"] = {k: int(getattr(scn.controller, k)) for k in STRUCTURAL}
+    doc["structure"] = {k: int(getattr(scn.controller, k)) for k in STRUCTURAL + ("nav_enable",)}
     return json.dumps(doc, sort_keys=True, default=str)
 
 
@@ -98,6 +100,14 @@ class _BatchRun:
         # hull_rhs and the controller's column reads run at memory speed (same arithmetic, same bits)
         self.x = np.asfortranarray([f.initial.as_tuple() for s in scns for f in s.followers], dtype=float)
         self.loads = build_loads(ref.environment_config(), ref.hull, ref.geometry, lanes)
+        imp = ref.impairments
+        self.sensor = None if not imp.own_state.enabled else BatchOwnStateSensor(
+            imp.own_state, [s.impairments.own_state.seed for s in scns for _ in s.followers],
+            [i for _ in scns for i in range(n)], ref.physics_step_s)
+        if self.sensor is not None:
+            self.sensor.record(self.x)
+        self.nav = BatchNavigator.from_batch_params(self.ctrl.params)
+        self.feeds = None if not imp.leader_link.enabled else BatchLeaderFeeds(_leader_feeds(scns, self.ctrl.params))
         self.thrusters = Thrusters(ref.impairments.thrusters, lanes, ref.physics_step_s)
         self.bounds = np.array([[s.verdict.diverge_speed_ms, s.verdict.diverge_yaw_rate_rads, s.verdict.diverge_range_m]
                                 for s in scns for _ in s.followers])
@@ -108,6 +118,7 @@ class _BatchRun:
         self.t_rec, self.lead_rec = np.full(k, np.nan), np.full((k, 6), np.nan)
         self.x_rec, self.tau_rec = np.full((k, lanes, 6), np.nan), np.full((k, lanes, 2), np.nan)
         self.w_rec, self.st_rec = np.full((k, lanes, 3), np.nan), np.full((k, len(self.fields), lanes), np.nan)
+        self.meas_rec = np.full((k, lanes, 6), np.nan) if status_fields is None else None
         self.k_end = [self.ticks] * self.r
         self.failure: list[tuple[str, float] | None] = [None] * self.r
 
@@ -117,8 +128,13 @@ class _BatchRun:
         lead = scn.leader_path.state(t)
         w = self.loads(t, self.x)
         self._check_divergence(k, t)
-        tau, status = self.ctrl.update(period, self.x, lead, self.geom, w)
+        meas = self.x if self.sensor is None else self.sensor.measure(t)
+        own = meas if self.nav is None else self.nav.update(period, meas)
+        leader, active = (lead, None) if self.feeds is None else self.feeds.leader_at(t, lead)
+        tau, status = self.ctrl.update(period, own, leader, self.geom, w, active)
         self.t_rec[k], self.lead_rec[k], self.x_rec[k] = t, lead, self.x
+        if self.meas_rec is not None:
+            self.meas_rec[k] = meas
         self.tau_rec[k], self.w_rec[k], self.st_rec[k] = tau, w, status[self._cols]
         if k < self.ticks - 1:
             self._integrate(t, tau)
@@ -141,6 +157,8 @@ class _BatchRun:
         for j in range(self.scn.physics_per_tick):
             applied = self.thrusters.step(tau)
             self.x = rk4_step(lambda tt, xs: hull_rhs(xs, applied, loads(tt, xs), hull), t + j * h, self.x, h)
+            if self.sensor is not None:
+                self.sensor.record(self.x)
 
     def results(self) -> list[SimResult]:
         out = []
@@ -152,7 +170,20 @@ class _BatchRun:
                 scenario=scn.name, t_s=self.t_rec[:k], leader=self.lead_rec[:k],
                 follower_ids=[f.vessel_id for f in scn.followers], state=self.x_rec[:k, sl], tau=self.tau_rec[:k, sl],
                 loads=self.w_rec[:k, sl], status=status, stable=failure is None, failure=failure,
-                failure_time_s=t_fail, measured=None,
+                failure_time_s=t_fail, measured=None if self.meas_rec is None else self.meas_rec[:k, sl],
                 meta={"control_rate_hz": scn.control_rate_hz, "physics_step_s": scn.physics_step_s,
-                      "duration_s": scn.duration_s, "batch_runs": self.r}))
+                      "duration_s": scn.duration_s, "batch_runs": self.r,
+                      "leader_delivered": [f.delivered for f in self.feeds.feeds[sl]] if self.feeds else [0] * self.n,
+                      "leader_sent": [f.link.sent for f in self.feeds.feeds[sl]] if self.feeds else [0] * self.n}))
         return out
+
+
+def _leader_feeds(scns: list[Scenario], params) -> list[LeaderFeed]:
+    """One LeaderFeed per lane, as simulator.py builds them (per-run seed, follower index)."""
+    ref = scns[0]
+    origin = GeoOrigin(ref.plant["origin_lat_deg"], ref.plant["origin_lon_deg"])
+    extrap = np.broadcast_to(params.lead_extrap_s, (params.n_lanes,))
+    latency = np.broadcast_to(params.lead_latency_s, (params.n_lanes,))
+    return [LeaderFeed(s.impairments.leader_link, i, origin, s.leader_path, float(extrap[j]), float(latency[j]))
+            for j, (s, i) in enumerate((s, i) for s in scns for i in range(len(s.followers)))]
+

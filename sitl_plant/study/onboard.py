@@ -16,7 +16,10 @@ from __future__ import annotations
 import heapq
 import math
 
+import numpy as np
+
 from autopilot.control import VesselState
+from autopilot.control.batch_math import wrap_pi as wrap_pi_array
 from autopilot.geodesy import GeoOrigin
 from autopilot.leader_tracker import LeaderTracker
 
@@ -41,6 +44,16 @@ class LeaderFeed:
         """The leader as the controller sees it at t_s (None before the first fix arrives)."""
         if self.link is None:
             return truth
+        self.deliver(t_s)
+        return self.tracker.estimate(t_s)
+
+    def next_event_s(self) -> float:
+        """When deliver() next has something to do: the next send or the next arrival."""
+        nxt = self._next_send * self.link.period_s
+        return min(nxt, self._in_flight[0][0]) if self._in_flight else nxt
+
+    def deliver(self, t_s: float) -> None:
+        """Send what the leader sends up to t_s, feed the tracker what has arrived by t_s."""
         period = self.link.period_s
         while self._next_send * period <= t_s + 1e-9:
             t_sent = self._next_send * period
@@ -54,7 +67,6 @@ class LeaderFeed:
             self.tracker.on_global_position_int(t_fix, lat, lon, vx, vy, hdg)
             self.tracker.on_attitude(t_fix, r)
             self.delivered += 1
-        return self.tracker.estimate(t_s)
 
     def _fields(self, t_s: float) -> tuple:
         """GLOBAL_POSITION_INT and ATTITUDE fields of the leader at t_s, as telemetry_encode sends them."""
@@ -64,3 +76,68 @@ class LeaderFeed:
         vn, ve = u * c - v * s, u * s + v * c
         hdg = int(round(math.degrees(psi) % 360.0 * 100)) % 36000
         return (int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(vn * 100)), int(round(ve * 100)), hdg, float(r))
+
+
+class BatchLeaderFeeds:
+    """LeaderFeed for L lanes (the batch engine): each lane keeps its own LeaderFeed and
+    LeaderTracker, fed scalar on the ticks a message is sent or arrives (a few in ten at 50 Hz);
+    the estimate at every tick is LeaderTracker.estimate over arrays (its _extrapolate term by
+    term: the same bits). The tracker here has no gate and timeout_s = inf, as LeaderFeed builds it."""
+
+    def __init__(self, feeds: list[LeaderFeed]) -> None:
+        self.feeds = feeds
+        n = len(feeds)
+        self.has_fix = np.zeros(n, dtype=bool)
+        self.fix = np.zeros((6, n))  # rx_time_s, x, y, psi, u, v of each lane's last fix
+        self.yaw = np.array([[-np.inf] * n, [0.0] * n, [0.0] * n])  # ATTITUDE rx time, yawspeed; r_est
+        self.horizon_s = np.array([f.tracker.max_extrapolation_s for f in feeds])
+        self.att_timeout_s = np.array([f.tracker.attitude_timeout_s for f in feeds])
+        self._next_s = -math.inf
+        sent: dict[float, tuple] = {}  # every lane's leader sends the same message at the same time
+        first = feeds[0]._fields
+
+        def fields(t_s: float) -> tuple:
+            if t_s not in sent:
+                sent[t_s] = first(t_s)
+            return sent[t_s]
+
+        for f in feeds:
+            f._fields = fields
+
+    def leader_at(self, t_s: float, truth: tuple) -> tuple[tuple, np.ndarray]:
+        """(x, y, psi, u, v, r) arrays of each lane's estimate at t_s (the truth where a lane has
+        no fix yet), and the lanes that have one."""
+        if self._next_s <= t_s + 1e-9:
+            self._deliver(t_s)
+        return self._estimate(t_s, truth), self.has_fix
+
+    def _deliver(self, t_s: float) -> None:
+        nxt = math.inf
+        for j, f in enumerate(self.feeds):
+            if f.next_event_s() <= t_s + 1e-9:
+                f.deliver(t_s)
+                tr = f.tracker
+                if tr.fix is not None:
+                    fx = tr.fix
+                    self.has_fix[j] = True
+                    self.fix[:, j] = (fx.rx_time_s, fx.x_m, fx.y_m, fx.psi_rad, fx.u_ms, fx.v_ms)
+                    self.yaw[:, j] = (*(tr._yawspeed or (-math.inf, 0.0)), tr._r_est)
+            nxt = min(nxt, f.next_event_s())
+        self._next_s = nxt
+
+    def _estimate(self, now_s: float, truth: tuple) -> tuple:
+        """LeaderTracker.estimate -> yaw_rate, _extrapolate, per lane."""
+        rx, fx, fy, fpsi, u, v = self.fix
+        r = np.where(now_s - self.yaw[0] <= self.att_timeout_s, self.yaw[1], self.yaw[2])
+        d = now_s - rx
+        d = np.where(0.0 > d, 0.0, d)  # max(now - rx, 0.0)
+        dt = np.where(self.horizon_s < d, self.horizon_s, d)  # min(., horizon)
+        dpsi = r * dt
+        with np.errstate(divide="ignore", invalid="ignore"):
+            sa, ca = np.sin(dpsi), np.cos(dpsi)
+            small = np.abs(dpsi) < 1e-9
+            bx = np.where(small, u * dt, (u * sa - v * (1.0 - ca)) / r)
+            by = np.where(small, v * dt, (u * (1.0 - ca) + v * sa) / r)
+        c, s = np.cos(fpsi), np.sin(fpsi)
+        est = (fx + c * bx - s * by, fy + s * bx + c * by, wrap_pi_array(fpsi + dpsi), u, v, r)
+        return tuple(np.where(self.has_fix, e, t) for e, t in zip(est, truth))
