@@ -148,9 +148,9 @@ def test_a_robustness_plan_through_the_batch_engine_gives_the_one_run_metrics(ca
     jobs = [dataclasses.replace(j, sets=j.sets + ("duration_s=21",))
             for j in robustness.plan(["lag-0.5", "own-rtk"], poses=2, quick=True)]
     jobs.append(dataclasses.replace(jobs[0], out_dir=str(tmp_path / "files"), figures=False))
-    tasks, why = plan_tasks(jobs, workers=2)
+    tasks, why = plan_tasks(jobs, workers=2, min_runs=2)
     assert sum(len(t.jobs) for t in tasks if t.batched) == 16 and why == {"writes time series and figures": 1}
-    batched = run_jobs(jobs, workers=2, label="robustness")
+    batched = run_jobs(jobs, workers=2, label="robustness", min_runs=2)
     assert "16 runs in" in capsys.readouterr().err
     for job, mb in zip(jobs, batched):
         _same_metrics(run_job(dataclasses.replace(job, out_dir=None)), mb, job.tag["cell"])

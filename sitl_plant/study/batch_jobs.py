@@ -3,9 +3,11 @@
 ``run_jobs(jobs, workers)`` returns what ``[run_job(j) for j in jobs]`` returns (same metrics,
 same verdicts, same order), faster: jobs that differ only in what may vary within a batch
 (follower poses and slots, float controller rows, [verdict], [impairments.model]; batch_sim.py)
-are grouped, cut into chunks of at most ``CHUNK_RUNS`` runs (and at least one chunk per worker),
-and each chunk is one ``simulate_batch`` in a worker. Everything else takes the one-run path,
-explicitly: a job that writes files (out_dir: time series and figures), a group of one, and a
+are grouped, cut into chunks of at most ``CHUNK_RUNS`` runs (split further only until every
+worker has one: a batch's cost per tick is mostly fixed below ~500 lanes, so wider is cheaper per
+run), and each chunk is one ``simulate_batch`` in a worker. Everything else takes the one-run path,
+explicitly: a job that writes files (out_dir: time series and figures), a group of fewer than
+``MIN_BATCH_RUNS``, and a
 group whose scenario needs a feature the batch engine has not vectorized
 (batch_sim.fallback_reason: none today); the counts and the reasons go to stderr. ``engine="one-run"`` runs every job one at a time (the
 old path, kept for comparison).
@@ -29,6 +31,9 @@ from .batch_sim import PER_RUN_FOLLOWER_KEYS, fallback_reason, simulate_batch
 from .progress import progress as _progress
 from .runner import Job, run_job
 
+# Below this many runs a batch is not reliably faster than one run at a time (measured on 2
+# loaded cores: 4 practical runs 2x faster, but 2-8 paper-preset runs at 1000 Hz 0.3-1x)
+MIN_BATCH_RUNS = 8
 CHUNK_RUNS = 500  # runs per batch: ~550 MB of records for 80 s at 50 Hz, 2 followers; wider is cheaper per run
 ENGINES = ("batch", "one-run")
 
@@ -51,8 +56,8 @@ def _per_run(assignment: str) -> bool:
     return spec is not None and spec.kind is float
 
 
-def plan_tasks(jobs: list[Job], workers: int, chunk_runs: int = CHUNK_RUNS,
-               engine: str = "batch") -> tuple[list[Task], Counter]:
+def plan_tasks(jobs: list[Job], workers: int, chunk_runs: int = CHUNK_RUNS, engine: str = "batch",
+               min_runs: int = MIN_BATCH_RUNS) -> tuple[list[Task], Counter]:
     """The pool's tasks, and why runs took the one-run path (reason -> runs)."""
     singles, why = [], Counter()
     groups: dict[tuple, list[int]] = {}
@@ -62,19 +67,22 @@ def plan_tasks(jobs: list[Job], workers: int, chunk_runs: int = CHUNK_RUNS,
             why["one-run engine" if engine != "batch" else "writes time series and figures"] += 1
             continue
         groups.setdefault((job.scenario, job.preset, tuple(s for s in job.sets if not _per_run(s))), []).append(i)
-    tasks = []
+    chunks = []
     for idx in groups.values():
-        reason = "a group of one" if len(idx) < 2 else fallback_reason(resolve(jobs[idx[0]].scenario, jobs[idx[0]].preset,
+        reason = f"a group of fewer than {min_runs}" if len(idx) < min_runs else fallback_reason(resolve(jobs[idx[0]].scenario, jobs[idx[0]].preset,
                                                                             list(jobs[idx[0]].sets)))
         if reason:
             singles += idx
             why[reason] += len(idx)
             continue
-        n_chunks = max(math.ceil(len(idx) / chunk_runs), min(workers, len(idx) // 2))
-        size = math.ceil(len(idx) / n_chunks)
-        for c in range(0, len(idx), size):
-            part = tuple(idx[c:c + size])
-            tasks.append(Task(part, tuple(jobs[k] for k in part), True))
+        size = math.ceil(len(idx) / math.ceil(len(idx) / chunk_runs))
+        chunks += [idx[c:c + size] for c in range(0, len(idx), size)]
+    # split the widest chunk until every worker has one (a wide batch is cheaper per run: split no more)
+    while chunks and len(chunks) < workers and max(map(len, chunks)) >= 4:
+        big = chunks.pop(max(range(len(chunks)), key=lambda k: len(chunks[k])))
+        chunks += [big[: len(big) // 2], big[len(big) // 2:]]
+    chunks.sort(key=len, reverse=True)  # widest first: the pool's tail is then short
+    tasks = [Task(tuple(c), tuple(jobs[k] for k in c), True) for c in chunks]
     tasks += [Task((i,), (jobs[i],), False) for i in sorted(singles)]
     return tasks, why
 
@@ -98,9 +106,10 @@ def run_task(task: Task) -> list[dict]:
     return out
 
 
-def run_jobs(jobs: list[Job], workers: int, label: str, engine: str = "batch") -> list[dict]:
+def run_jobs(jobs: list[Job], workers: int, label: str, engine: str = "batch",
+             min_runs: int = MIN_BATCH_RUNS) -> list[dict]:
     """Every job's metrics in job order, on ``workers`` processes, with a progress line."""
-    tasks, why = plan_tasks(jobs, workers, engine=engine)
+    tasks, why = plan_tasks(jobs, workers, engine=engine, min_runs=min_runs)
     batched = sum(len(t.jobs) for t in tasks if t.batched)
     sys.stderr.write(f"{label}: {batched} runs in {sum(t.batched for t in tasks)} batch(es), "
                      f"{len(jobs) - batched} on the one-run path"

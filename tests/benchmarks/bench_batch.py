@@ -2,7 +2,7 @@
 measured in the same process run (issue 14, item 6).
 
     .venv/bin/python tests/benchmarks/bench_batch.py [--runs 1000] [--workers 2] [--baseline 4]
-        [--scenario paper-line] [--duration 80] [--json out.json]
+        [--scenario paper-line] [--duration 80] [--cell gnss] [--json out.json]
 
 Each run: the practical preset (50 Hz control, 100 Hz physics) from a seeded random pose
 (plan._random_pose), metrics and verdict included (what ``usv-sim robustness`` does per run).
@@ -33,10 +33,15 @@ from sitl_plant.study.plan import _random_pose  # noqa: E402
 from sitl_plant.study.runner import Job, run_job  # noqa: E402
 
 
-def _jobs(scenario: str, runs: int, duration_s: float) -> list[Job]:
+def _jobs(scenario: str, runs: int, duration_s: float, cell: str | None = None) -> list[Job]:
+    """Random poses; with a robustness cell, its impairments and per-run seeds (as robustness.plan)."""
+    from sitl_plant.study.robustness_cells import CELLS_BY_NAME
+
     rng = random.Random(20261217)
-    return [Job(scenario, "practical", _random_pose(scenario, rng) + (f"duration_s={duration_s:g}",), None, False,
-                {"value": k}) for k in range(runs)]
+    extra = CELLS_BY_NAME[cell].sets if cell else ()
+    return [Job(scenario, "practical", extra + _random_pose(scenario, rng) + (
+        f"duration_s={duration_s:g}", f"impairments.own_state.seed={1000 + k}", f"impairments.leader_link.seed={2000 + k}"),
+        None, False, {"value": k}) for k in range(runs)]
 
 
 def _stats(xs) -> dict:
@@ -69,9 +74,10 @@ def main(argv=None) -> int:
     ap.add_argument("--baseline", type=int, default=4, help="one-run path runs timed (1 core)")
     ap.add_argument("--scenario", default="paper-line")
     ap.add_argument("--duration", type=float, default=80.0)
+    ap.add_argument("--cell", default=None, help="a robustness cell's impairments (robustness_cells.py), e.g. gnss")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
-    jobs = _jobs(args.scenario, args.runs, args.duration)
+    jobs = _jobs(args.scenario, args.runs, args.duration, args.cell)
     one = []
     for job in jobs[: args.baseline]:
         t0 = time.perf_counter()
@@ -81,11 +87,12 @@ def main(argv=None) -> int:
     per_run_core_s = wall * args.workers / args.runs
     base = _stats(one)
     verdicts = {v: sum(m["verdict"] == v for m in results) for v in {m["verdict"] for m in results}}
-    fig = {"scenario": args.scenario, "runs": args.runs, "duration_s": args.duration, "workers": args.workers,
+    fig = {"scenario": args.scenario, "cell": args.cell, "runs": args.runs, "duration_s": args.duration, "workers": args.workers,
            "cpus": os.cpu_count(), "one_run_s": base, "batch_wall_s": wall, "batch_per_run_core_s": per_run_core_s,
            "batch_task_per_run_s": _stats(per_task), "speedup_per_run": base["median"] / per_run_core_s,
            "verdicts": verdicts, "baseline_verdict": ref["verdict"]}
-    print(f"| figure ({args.runs} runs of {args.scenario}, practical, {args.duration:g} s, {args.workers} workers) "
+    print(f"| figure ({args.runs} runs of {args.scenario}{', cell ' + args.cell if args.cell else ''}, practical, "
+          f"{args.duration:g} s, {args.workers} workers) "
           "| median | p99 | max | baseline (one-run path, same run) |")
     print("|---|---|---|---|---|")
     print(f"| one-run path, s per run (1 core, {base['n']} runs) | {base['median']:.3f} | {base['p99']:.3f} | "
