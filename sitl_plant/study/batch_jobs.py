@@ -7,10 +7,9 @@ are grouped, cut into chunks of at most ``CHUNK_RUNS`` runs (split further only 
 worker has one: a batch's cost per tick is mostly fixed below ~500 lanes, so wider is cheaper per
 run), and each chunk is one ``simulate_batch`` in a worker. Everything else takes the one-run path,
 explicitly: a job that writes files (out_dir: time series and figures), a group of fewer than
-``MIN_BATCH_RUNS``, and a
-group whose scenario needs a feature the batch engine has not vectorized
-(batch_sim.fallback_reason: none today); the counts and the reasons go to stderr. ``engine="one-run"`` runs every job one at a time (the
-old path, kept for comparison).
+``MIN_BATCH_RUNS``, and a group whose scenario needs a feature the batch engine has not
+vectorized (batch_sim.fallback_reason: none today); the counts and the reasons go to stderr.
+``engine="one-run"`` runs every job one at a time (the old path, kept for comparison).
 """
 
 from __future__ import annotations
@@ -69,8 +68,9 @@ def plan_tasks(jobs: list[Job], workers: int, chunk_runs: int = CHUNK_RUNS, engi
         groups.setdefault((job.scenario, job.preset, tuple(s for s in job.sets if not _per_run(s))), []).append(i)
     chunks = []
     for idx in groups.values():
-        reason = f"a group of fewer than {min_runs}" if len(idx) < min_runs else fallback_reason(resolve(jobs[idx[0]].scenario, jobs[idx[0]].preset,
-                                                                            list(jobs[idx[0]].sets)))
+        first = jobs[idx[0]]
+        reason = (f"a group of fewer than {min_runs}" if len(idx) < min_runs
+                  else fallback_reason(resolve(first.scenario, first.preset, list(first.sets))))
         if reason:
             singles += idx
             why[reason] += len(idx)

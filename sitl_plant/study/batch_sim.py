@@ -64,7 +64,7 @@ def batch_key(scn: Scenario) -> str:
 
     doc = {k: v for k, v in scn.raw.items() if k not in ("controller", "verdict", "preset")}
     doc["followers"] = [{k: v for k, v in f.items() if k not in PER_RUN_FOLLOWER_KEYS} for f in scn.raw["followers"]]
-    # the sensing and link models' seeds: per run (those models, when on, take the one-run path)
+    # the sensing and link models' seeds: per run (each lane draws from its own run's seed)
     doc["impairments"] = {k: {f: x for f, x in v.items() if f != "seed"} if isinstance(v, dict) else v
                           for k, v in scn.raw.get("impairments", {}).items() if k != "model"}
     doc["structure"] = {k: int(getattr(scn.controller, k)) for k in STRUCTURAL + ("nav_enable",)}
@@ -72,8 +72,8 @@ def batch_key(scn: Scenario) -> str:
 
 
 def simulate_batch(scns: list[Scenario], status_fields: tuple[str, ...] | None = METRIC_STATUS) -> list[SimResult]:
-    """One SimResult per scenario, as ``simulate(scn)`` gives it (status: only ``status_fields``,
-    all when None; measured = None: the controllers saw the truth)."""
+    """One SimResult per scenario, as ``simulate(scn)`` gives it (status: only ``status_fields``;
+    all of them, and the measured states, when None)."""
     run = _BatchRun(scns, status_fields)
     with np.errstate(all="ignore"):  # a diverging run overflows in its own lanes only
         for k in range(run.ticks):
