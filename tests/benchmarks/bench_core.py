@@ -1,8 +1,7 @@
 """Benchmark of the pure core: controller update and plant step cost.
 
-Not a test: prints figures (median, p99, ratios against baselines measured in the same run).
-
-    .venv/bin/python tests/benchmarks/bench_core.py [--repeat N]
+Not a test: measured by the runner (``.venv/bin/python tests/benchmarks/run.py --only controller,plant``),
+which prints each figure beside its baseline measured in the same run.
 
 - controller: us per FormationController.update for the paper preset (printed law) and the
   practical preset, from a realistic mid-run state; ratio against the budget of one 50 Hz tick.
@@ -12,8 +11,6 @@ Not a test: prints figures (median, p99, ratios against baselines measured in th
 
 from __future__ import annotations
 
-import argparse
-import statistics
 import time
 
 import numpy as np
@@ -24,14 +21,14 @@ from sitl_plant.physics.hull import HULL_PRESETS, hull_rhs, rk4_step
 from sitl_plant.scenario import resolve
 
 
-def _stats(samples_s: list[float]) -> tuple[float, float]:
-    us = sorted(s * 1e6 for s in samples_s)
-    return statistics.median(us), us[min(len(us) - 1, int(0.99 * len(us)))]
+def _noop_update(dt, own, leader, geom):
+    return None
 
 
-def bench_controller(preset: str, n: int) -> tuple[float, float]:
-    scn = resolve("paper-line", preset)
-    c = FormationController(scn.controller)
+def bench_controller(preset: str | None, n: int) -> list[float]:
+    """us per FormationController.update (preset None: the no-op baseline), the first 10 % dropped."""
+    scn = resolve("paper-line", preset or "paper")
+    update = FormationController(scn.controller).update if preset else _noop_update
     geom = Geometry(5.0, 1.5708)
     rng = np.random.default_rng(1)
     samples = []
@@ -40,10 +37,10 @@ def bench_controller(preset: str, n: int) -> tuple[float, float]:
         own = VesselState(-4.0 + rng.normal(0, 0.5), 2.0 * k * dt + rng.normal(0, 0.5), 1.57 + rng.normal(0, 0.05),
                           2.0 + rng.normal(0, 0.1), rng.normal(0, 0.1), rng.normal(0, 0.02))
         leader = VesselState(0.0, 2.0 * k * dt, 1.5708, 2.0, 0.0, 0.0)
-        t0 = time.perf_counter()
-        c.update(dt, own, leader, geom)
-        samples.append(time.perf_counter() - t0)
-    return _stats(samples[n // 10:])
+        t0 = time.perf_counter_ns()
+        update(dt, own, leader, geom)
+        samples.append((time.perf_counter_ns() - t0) / 1e3)
+    return samples[n // 10:]
 
 
 def bench_plant(n_vessels: int, steps: int, looped: bool) -> float:
@@ -70,27 +67,3 @@ def bench_plant(n_vessels: int, steps: int, looped: bool) -> float:
             x = rk4_step(f, k * h, x, h)
         el = time.perf_counter() - t0
     return el / steps / n_vessels * 1e6
-
-
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--repeat", type=int, default=20000, help="controller updates per preset")
-    args = ap.parse_args()
-    print("controller update (paper-line scenario inputs)")
-    print(f"{'preset':12s} {'median us':>10s} {'p99 us':>10s} {'share of a 50 Hz tick':>22s}")
-    for preset in ("paper", "practical"):
-        med, p99 = bench_controller(preset, args.repeat)
-        print(f"{preset:12s} {med:10.1f} {p99:10.1f} {med / 20000:21.4%}")
-    print()
-    print("plant RK4 step, us per vessel (paper hull + paper disturbance)")
-    print(f"{'N':>6s} {'vectorized':>11s} {'per-vessel loop':>16s} {'speed-up':>9s}")
-    for n in (1, 10, 100, 1000, 10000):
-        steps = max(20, min(2000, 200000 // n))
-        vec = min(bench_plant(n, steps, False) for _ in range(3))
-        loop_n = min(n, 100)  # the looped baseline is linear in N: measure on <= 100 vessels
-        loop = bench_plant(loop_n, max(20, 20000 // loop_n), True)
-        print(f"{n:6d} {vec:11.3f} {loop:16.3f} {loop / vec:8.1f}x")
-
-
-if __name__ == "__main__":
-    main()

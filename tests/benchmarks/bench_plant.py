@@ -1,8 +1,6 @@
 """Benchmark of the plant: physics step cost per vessel vs N, and the state-publish rate.
 
-Not a test: prints figures (medians over repeats; ratios against N = 1 in the same run).
-
-    .venv/bin/python tests/benchmarks/bench_plant.py
+Not a test: measured by the runner (``.venv/bin/python tests/benchmarks/run.py --only plant,publish``).
 
 - step: PlantCore.step (RK4 of eq. (1) for all N hulls + the paper's loads), us per vessel;
 - publish: VesselState build + serialize + zenoh put over loopback TCP to a subscriber in a
@@ -12,7 +10,6 @@ Not a test: prints figures (medians over repeats; ratios against N = 1 in the sa
 from __future__ import annotations
 
 import copy
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -39,16 +36,17 @@ def make_core(n: int) -> PlantCore:
     return core
 
 
-def bench_step(n: int) -> float:
+def bench_step(n: int, repeats: int = 5) -> list[float]:
+    """us per vessel per PlantCore.step, one sample per repeat."""
     core = make_core(n)
     steps = max(20, min(1000, 100000 // n))
     samples = []
-    for _ in range(5):
+    for _ in range(repeats):
         t0 = time.perf_counter()
         for _ in range(steps):
             core.step()
         samples.append((time.perf_counter() - t0) / steps / n * 1e6)
-    return statistics.median(samples)
+    return samples
 
 
 def bench_publish(n: int, port: int, seconds: float = 2.0) -> tuple[float, float]:
@@ -73,23 +71,3 @@ def bench_publish(n: int, port: int, seconds: float = 2.0) -> tuple[float, float
     b.close()
     a.close()
     return sent / el, got[0] / max(sent, 1)
-
-
-def main() -> None:
-    print("plant step (RK4, paper hull + loads), us per vessel")
-    print(f"{'N':>6s} {'us/vessel':>10s} {'vs N=1':>8s}")
-    base = None
-    for n in (1, 10, 100, 1000, 10000):
-        us = bench_step(n)
-        base = base or us
-        print(f"{n:6d} {us:10.3f} {base / us:7.1f}x")
-    print()
-    print("state publication (build + serialize + zenoh put, loopback TCP, one subscriber)")
-    print(f"{'N':>6s} {'states/s':>10s} {'ticks/s':>9s} {'received':>9s}")
-    for n in (1, 10, 100, 1000):
-        rate, share = bench_publish(n, free_port())
-        print(f"{n:6d} {rate:10.0f} {rate / (n + 1):9.1f} {share:8.1%}")
-
-
-if __name__ == "__main__":
-    main()

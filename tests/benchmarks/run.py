@@ -1,0 +1,201 @@
+"""The benchmark runner: every figure beside its baseline measured in the same run.
+
+    .venv/bin/python tests/benchmarks/run.py [--quick] [--only NAME[,NAME...]] [--json out.json]
+
+Prints a Markdown table (median, p99 and max over the samples of each figure, and the median of
+each baseline) and writes the same as JSON. Benchmarks (``--only``; all by default):
+
+  controller  us per FormationController.update, paper and practical presets | a no-op call
+  loop        us per autopilot tick beyond the control law (bench_loop_tick.py) | the law itself
+  plant       us per vessel per plant step, N vessels | a per-vessel loop of the same step
+  publish     states/s the plant's publication sustains over zenoh | N = 1
+  lockstep    lockstep swarm of real processes, 2 followers: pace (sim s per wall s) and start-up |
+              bare zenoh ping-pong (floor), in-process simulator (ceiling), one process's imports
+  lockstep20  the same with 20 followers (not in --quick)
+  realtime    real-time loop lateness at 50 Hz | a bare sleep loop's lateness (not in --quick)
+
+Samples are per call for the micro benchmarks and per repeat for the process-level ones
+(``--repeat``). Not part of the default test run; tests/test_benchmarks.py runs a cheap one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+import subprocess
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(HERE.parent))  # tests/: shared helpers
+
+
+@dataclass
+class Stats:
+    name: str
+    median: float
+    p99: float
+    max: float
+    n: int
+
+    @classmethod
+    def of(cls, name: str, samples: list[float]) -> "Stats":
+        s = sorted(samples)
+        return cls(name, statistics.median(s), s[min(len(s) - 1, int(0.99 * len(s)))], s[-1], len(s))
+
+
+@dataclass
+class Figure:
+    name: str
+    unit: str
+    stats: Stats
+    baselines: list[Stats] = field(default_factory=list)
+    target: str = ""
+    met: bool | None = None  # None: no target
+
+    def as_json(self) -> dict:
+        d = asdict(self)
+        d.update(d.pop("stats"))
+        return d
+
+
+def figure(name, unit, samples, baselines=(), target="", met=None) -> Figure:
+    return Figure(name, unit, Stats.of(name, samples), [Stats.of(n, s) for n, s in baselines], target, met)
+
+
+def bench_controller(a) -> list[Figure]:
+    from bench_core import bench_controller as run
+
+    n = 2000 if a.quick else 20000
+    base = run(None, n)
+    out = []
+    for preset in ("paper", "practical"):
+        s = run(preset, n)
+        out.append(figure(f"controller update, {preset}", "us", s, [("no-op call", base)], "median <= 8 us",
+                          statistics.median(s) <= 8.0))
+    return out
+
+
+def bench_loop(a) -> list[Figure]:
+    from bench_loop_tick import measure
+
+    s = measure(1000 if a.quick else 10000)
+    med, p99 = statistics.median(s["overhead"]), Stats.of("", s["overhead"]).p99
+    return [figure("autopilot tick beyond the law", "us", s["overhead"], [("control law", s["control"])],
+                   "p50 <= 60 us, p99 <= 200 us", med <= 60.0 and p99 <= 200.0),
+            figure("leader MAVLink rx per tick", "us", s["leader_rx"], [("control law", s["control"])])]
+
+
+def bench_plant(a) -> list[Figure]:
+    from bench_core import bench_plant as looped
+    from bench_plant import bench_step
+
+    out = []
+    for n in (1, 10) if a.quick else (1, 10, 100, 1000):
+        base = [looped(min(n, 100), max(20, 2000 // min(n, 100)), True) for _ in range(3)]
+        out.append(figure(f"plant step, N = {n}", "us/vessel", bench_step(n, 3 if a.quick else 5),
+                          [("per-vessel loop", base)]))
+    return out
+
+
+def bench_publish(a) -> list[Figure]:
+    from bench_plant import bench_publish as run
+    from plantproc import free_port
+
+    base = [run(1, free_port(), 1.0)[0] for _ in range(a.repeat)]
+    out = []
+    for n in (10, 100) if a.quick else (10, 100, 1000):
+        rates, shares = zip(*(run(n, free_port(), 1.0 if a.quick else 2.0) for _ in range(a.repeat)))
+        out.append(figure(f"state publish, N = {n}", "states/s", list(rates), [("N = 1", base)],
+                          "received >= 99 %", min(shares) >= 0.99))
+    return out
+
+
+def _import_floor() -> float:
+    """Wall s of one interpreter importing the autopilot process (the floor of one start-up)."""
+    t0 = time.monotonic()
+    subprocess.run([sys.executable, "-c", "import autopilot.process, zenoh"], check=True)
+    return time.monotonic() - t0
+
+
+def _lockstep(a, followers: int, target_pace: float) -> list[Figure]:
+    from bench_lockstep import ceiling, floor, swarm
+
+    duration = 10.0 if a.quick else 40.0
+    runs = [swarm(followers, duration) for _ in range(a.repeat)]
+    pace, start = [r[0] for r in runs], [r[1] for r in runs]
+    floors = [floor(followers, int(duration * 50)) for _ in range(a.repeat)]
+    ceilings = [ceiling(followers, duration) for _ in range(a.repeat)]
+    out = [figure(f"lockstep pace, {followers} followers", "x real time", pace,
+                  [("zenoh ping-pong (floor)", floors), ("in-process sim (ceiling)", ceilings)],
+                  f">= {target_pace:.0f}x", min(pace) >= target_pace)]
+    if followers == 2:
+        imports = [_import_floor() for _ in range(a.repeat)]
+        out.append(figure("lockstep start-up to ready", "s", start, [("one process's imports", imports)],
+                          "<= 2 s", max(start) <= 2.0))
+    return out
+
+
+def bench_realtime(a) -> list[Figure]:
+    from bench_autopilot_loop import run
+
+    r = run(50.0, 10.0 if a.quick else 30.0)
+    return [figure("real-time loop lateness, 50 Hz", "ms", r["lateness_ms"],
+                   [("bare sleep loop", r["sleep_lateness_ms"])], f"0 overruns (had {r['overruns']})",
+                   r["overruns"] == 0),
+            figure("real-time loop compute, 50 Hz", "ms", r["compute_ms"])]
+
+
+BENCHES = {
+    "controller": bench_controller, "loop": bench_loop, "plant": bench_plant, "publish": bench_publish,
+    "lockstep": lambda a: _lockstep(a, 2, 40.0), "lockstep20": lambda a: _lockstep(a, 20, 10.0),
+    "realtime": bench_realtime,
+}
+NOT_QUICK = ("lockstep20", "realtime")
+
+
+def markdown(figs: list[Figure]) -> str:
+    rows = ["| figure | unit | median | p99 | max | n | baseline (median) | target | met |",
+            "|---|---|---:|---:|---:|---:|---|---|---|"]
+    for f in figs:
+        s = f.stats
+        base = "; ".join(f"{b.name} {b.median:.4g}" for b in f.baselines) or "-"
+        met = "-" if f.met is None else ("yes" if f.met else "**no**")
+        rows.append(f"| {f.name} | {f.unit} | {s.median:.4g} | {s.p99:.4g} | {s.max:.4g} | {s.n} | {base} | "
+                    f"{f.target or '-'} | {met} |")
+    return "\n".join(rows)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="fewer samples, shorter runs, the slow ones left out")
+    ap.add_argument("--only", default="", help=f"comma-separated: {', '.join(BENCHES)}")
+    ap.add_argument("--json", default=None, help="write the figures to this file")
+    ap.add_argument("--repeat", type=int, default=None, help="repeats of process-level figures (default 1 quick, 2)")
+    a = ap.parse_args(argv)
+    a.repeat = a.repeat or (1 if a.quick else 2)
+    names = [n for n in a.only.split(",") if n] or [n for n in BENCHES if not (a.quick and n in NOT_QUICK)]
+    unknown = [n for n in names if n not in BENCHES]
+    if unknown:
+        ap.error(f"unknown benchmark {', '.join(unknown)} (known: {', '.join(BENCHES)})")
+    figs = []
+    for n in names:
+        t0 = time.monotonic()
+        figs += BENCHES[n](a)
+        print(f"{n}: {time.monotonic() - t0:.1f} s", file=sys.stderr, flush=True)
+    print(markdown(figs))
+    if a.json:
+        Path(a.json).write_text(json.dumps({
+            "host": {"machine": platform.machine(), "python": platform.python_version(), "quick": a.quick,
+                     "time_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())},
+            "figures": [f.as_json() for f in figs]}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

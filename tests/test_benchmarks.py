@@ -1,0 +1,31 @@
+"""The benchmark runner keeps working: a cheap benchmark through the real command line, and the
+JSON it writes has every field the README promises (so the runner cannot rot unnoticed)."""
+
+import json
+import subprocess
+import sys
+
+from conftest import ROOT
+
+
+def test_runner_quick_controller_writes_figures_with_baselines(tmp_path):
+    out = tmp_path / "bench.json"
+    p = subprocess.run([sys.executable, str(ROOT / "tests" / "benchmarks" / "run.py"), "--quick", "--only", "controller",
+                        "--json", str(out)], capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert "| controller update, practical | us |" in p.stdout, p.stdout
+    doc = json.loads(out.read_text())
+    assert doc["host"]["quick"] is True
+    names = [f["name"] for f in doc["figures"]]
+    assert names == ["controller update, paper", "controller update, practical"]
+    for f in doc["figures"]:
+        assert {"name", "unit", "median", "p99", "max", "n", "baselines", "target", "met"} <= f.keys(), f
+        assert 0 < f["median"] <= f["p99"] <= f["max"] and f["n"] >= 1000
+        assert [b["name"] for b in f["baselines"]] == ["no-op call"]
+        assert {"median", "p99", "max", "n"} <= f["baselines"][0].keys()
+
+
+def test_runner_refuses_an_unknown_benchmark():
+    p = subprocess.run([sys.executable, str(ROOT / "tests" / "benchmarks" / "run.py"), "--only", "nope"],
+                       capture_output=True, text=True, timeout=60, cwd=ROOT)
+    assert p.returncode == 2 and "unknown benchmark nope" in p.stderr
