@@ -178,12 +178,29 @@ class MavlinkLink:
         return True
 
     def send(self, msg) -> None:
+        """To every endpoint. Every message goes to all of them, so their sequence numbers move
+        together and, unsigned, one packing serves all (the relay has one endpoint per follower:
+        packing was most of its telemetry cost); signed, each endpoint signs its own frame."""
         with self._send_lock:
+            if self.conns and self.conns[0].mav.signing.sign_outgoing:
+                for c in self.conns:
+                    self._write(c, msg.pack(c.mav))
+                return
+            buf = msg.pack(self.conns[0].mav) if self.conns else b""
             for c in self.conns:
-                try:
-                    c.mav.send(msg)
-                except OSError as exc:  # a GCS port that is not there yet: keep flying
-                    log.debug("mavlink send failed: %s", exc)
+                self._write(c, buf)
+
+    @staticmethod
+    def _write(conn, buf: bytes) -> None:
+        """What pymavlink's MAVLink.send does after packing: write, then count the frame."""
+        m = conn.mav
+        try:
+            conn.write(buf)
+        except OSError as exc:  # a GCS port that is not there yet: keep flying
+            log.debug("mavlink send failed: %s", exc)
+        m.seq = (m.seq + 1) % 256
+        m.total_packets_sent += 1
+        m.total_bytes_sent += len(buf)
 
     def close(self) -> None:
         """Stop the readers (each wakes within 0.2 s) and close the endpoints."""

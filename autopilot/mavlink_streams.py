@@ -56,7 +56,14 @@ class Telemetry:
     throttle_pct: float = 0.0  # |tau_u| / TAU_U_MAX_N
     logging_ok: bool = True
     prearm_ok: bool = False
+    prearm_check: Callable[[], bool] | None = None  # computes prearm_ok when first read (prearm())
     battery: object | None = None  # battery.BatteryReading
+
+    def prearm(self) -> bool:
+        """The pre-arm checks pass: evaluated when SYS_STATUS (1 Hz) first needs it, not every tick."""
+        if self.prearm_check is not None:
+            self.prearm_ok, self.prearm_check = self.prearm_check(), None
+        return self.prearm_ok
 
 
 DEFAULT_INTERVALS_S = {

@@ -134,6 +134,9 @@ class Readiness:
         if self.battery is not None:
             self.battery.update(dt_s, tau_u_n, own.u_ms if own else 0.0)
 
+    def _prearm_ok(self) -> bool:
+        return not self.prearm.failures()
+
     def telemetry(self, own_msg, boot_ms: int, state_age_s: float, tau_u_n: float, logging_ok: bool):
         t = telemetry(own_msg, boot_ms, self.role.failsafe)
         fresh = own_msg is not None and state_age_s <= self.store.get("FS_STATE_TMO_S")
@@ -143,6 +146,6 @@ class Readiness:
         t.fix_type = self.cfg.fix_type.mavlink if fresh else (FIX_NONE if own_msg is not None else GPS_NONE)
         t.commands, t.armed, t.logging_ok = self.role.commands, self.vehicle.armed, logging_ok
         t.throttle_pct = 100.0 * abs(tau_u_n) / self.store.get("TAU_U_MAX_N")
-        t.prearm_ok = not self.prearm.failures()
+        t.prearm_check = self._prearm_ok
         t.battery = self.battery.reading() if self.battery is not None else None
         return t

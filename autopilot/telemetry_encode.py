@@ -45,7 +45,7 @@ def sensor_bits(t) -> tuple[int, int, int]:
         health |= S.MAV_SYS_STATUS_AHRS
     if t.fix_type >= mav.GPS_FIX_TYPE_3D_FIX:
         health |= S.MAV_SYS_STATUS_SENSOR_GPS
-    health |= (S.MAV_SYS_STATUS_LOGGING if t.logging_ok else 0) | (S.MAV_SYS_STATUS_PREARM_CHECK if t.prearm_ok else 0)
+    health |= (S.MAV_SYS_STATUS_LOGGING if t.logging_ok else 0) | (S.MAV_SYS_STATUS_PREARM_CHECK if t.prearm() else 0)
     if t.battery is not None:
         present |= S.MAV_SYS_STATUS_SENSOR_BATTERY
         enabled |= S.MAV_SYS_STATUS_SENSOR_BATTERY

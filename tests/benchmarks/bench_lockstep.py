@@ -41,7 +41,7 @@ def payload_sizes() -> dict[str, int]:
                               compute_ns=250_000, mode=6)
     clock = SimClock(schema_version=SCHEMA_VERSION, stamp_ns=12_340_000_000, tick=1234, physics_step_ns=10_000_000)
     return {"state": state.ByteSize(), "cmd": cmd.ByteSize(), "status": status.ByteSize(), "clock": clock.ByteSize(),
-            "mavlink": len(_leader_frames(617, 0.02))}
+            "mavlink": len(_leader_frames(615, 0.02))}  # a tick with the streams
 
 
 def floor(followers: int, state_ticks: int) -> float:

@@ -2,14 +2,18 @@
 
 A real ``AutopilotProcess`` (follower, lockstep, practical preset, a real MCAP, a real zenoh
 session connected to a peer in this process, MAVLink over UDP to a port nobody reads) is fed one
-own state per tick through its zenoh callback and the leader's GLOBAL_POSITION_INT + ATTITUDE +
-SYSTEM_TIME through its MAVLink handler, as the plant and the relay would. Per tick:
+own state per tick through its zenoh callback and the leader's SYSTEM_TIME (every tick) and
+GLOBAL_POSITION_INT + ATTITUDE (their 10 Hz stream rate) through its MAVLink handler, as the plant
+and the relay would. Per tick:
 
 - ``overhead``: own-state decode + the loop's ``_step`` (leader input, role, command and status
   build + encode, zenoh publish, MCAP record, MAVLink telemetry) minus the controller update;
 - ``control``: the controller update inside that tick (the baseline: the law itself);
 - ``leader_rx``: parsing the leader's three MAVLink frames and handing them to the loop (the
   reader thread's share per tick).
+
+Each also as ``*_cpu``: this thread's CPU time (time.thread_time_ns) instead of the wall clock,
+which on a shared machine leaves out the time other processes held the core.
 """
 
 from __future__ import annotations
@@ -30,17 +34,18 @@ class _TimedController:
     """The loop's controller with its update timed (the law's share of a tick)."""
 
     def __init__(self, inner) -> None:
-        self.inner, self.last_ns = inner, 0
+        self.inner, self.last_ns, self.last_cpu_ns = inner, 0, 0
 
     def update(self, *args):
-        t0 = time.perf_counter_ns()
+        t0, c0 = time.perf_counter_ns(), time.thread_time_ns()
         out = self.inner.update(*args)
-        self.last_ns = time.perf_counter_ns() - t0
+        self.last_cpu_ns, self.last_ns = time.thread_time_ns() - c0, time.perf_counter_ns() - t0
         return out
 
 
-def _leader_frames(k: int, dt: float):
-    """The relay's frames for tick k as bytes: GLOBAL_POSITION_INT, ATTITUDE, SYSTEM_TIME."""
+def _leader_frames(k: int, dt: float, streams_every: int = 5):
+    """The relay's frames for tick k as bytes: SYSTEM_TIME, after GLOBAL_POSITION_INT and
+    ATTITUDE every ``streams_every`` ticks (10 Hz at 50 Hz)."""
     from pymavlink.dialects.v20 import common as mavlink
 
     from autopilot.geodesy import GeoOrigin
@@ -48,11 +53,11 @@ def _leader_frames(k: int, dt: float):
     enc = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
     t_ms = int(round(k * dt * 1e3))
     lat, lon = GeoOrigin(*ORIGIN).to_geodetic(0.0, 2.0 * k * dt)
-    return b"".join([
+    streams = [
         enc.global_position_int_encode(t_ms, int(round(lat * 1e7)), int(round(lon * 1e7)), 0, 0, 0, 200, 0, 9000)
         .pack(enc),
-        enc.attitude_encode(t_ms, 0.0, 0.0, 1.5708, 0.0, 0.0, 0.0).pack(enc),
-        enc.system_time_encode(0, t_ms).pack(enc)])
+        enc.attitude_encode(t_ms, 0.0, 0.0, 1.5708, 0.0, 0.0, 0.0).pack(enc)] if k % streams_every == 0 else []
+    return b"".join(streams + [enc.system_time_encode(0, t_ms).pack(enc)])
 
 
 def _own_payload(k: int, dt: float) -> bytes:
@@ -67,7 +72,8 @@ def _own_payload(k: int, dt: float) -> bytes:
 
 
 def measure(ticks: int) -> dict[str, list[float]]:
-    """Per-tick samples in us: overhead, control, leader_rx (the first 10 % dropped: warm-up)."""
+    """Per-tick samples in us: overhead, control, leader_rx, wall and _cpu (the first 10 %
+    dropped: warm-up)."""
     from pymavlink.dialects.v20 import common as mavlink
 
     from autopilot.config import load
@@ -76,11 +82,12 @@ def measure(ticks: int) -> dict[str, list[float]]:
     from autopilot.zenoh_link import open_session
 
     dt = 0.02
-    out = {"overhead": [], "control": [], "leader_rx": []}
+    out = {k + c: [] for k in ("overhead", "control", "leader_rx") for c in ("", "_cpu")}
     with tempfile.TemporaryDirectory() as d:
         zport = free_port()
         peer = open_session([f"tcp/127.0.0.1:{zport}"])
-        cfg_path = write_vessel_config(Path(d) / "v2.toml", 2, "follower", [f"udpout:127.0.0.1:{free_port()}"], zport,
+        cfg_path = write_vessel_config(Path(d) / "v2.toml", 2, "follower",
+                                       [f"udpout:127.0.0.1:{free_port()}", f"udpin:127.0.0.1:{free_port()}"], zport,
                                        "lockstep", Path(d), {"FORM_DIST_M": 5.0, "FORM_ANG_DEG": 90.0})
         proc = AutopilotProcess(load(cfg_path))
         timed = proc.ctrl = _TimedController(proc.ctrl)
@@ -90,18 +97,19 @@ def measure(ticks: int) -> dict[str, list[float]]:
         payloads = [_own_payload(k, dt) for k in range(ticks)]
         try:
             for k in range(ticks):
-                t0 = time.perf_counter_ns()
+                t0, c0 = time.perf_counter_ns(), time.thread_time_ns()
                 for m in rx.parse_buffer(frames[k - 1] if k else frames[0]) or []:
                     proc._on_mavlink(m)
-                t1 = time.perf_counter_ns()
-                timed.last_ns = 0
+                t1, c1 = time.perf_counter_ns(), time.thread_time_ns()
+                timed.last_ns = timed.last_cpu_ns = 0
                 proc.own_input.on_payload(payloads[k])
                 proc._step(Tick(2 * k, int(round(k * dt * 1e9)), 0))
-                t2 = time.perf_counter_ns()
+                t2, c2 = time.perf_counter_ns(), time.thread_time_ns()
                 if k >= ticks // 10:
-                    out["leader_rx"].append((t1 - t0) / 1e3)
-                    out["overhead"].append((t2 - t1 - timed.last_ns) / 1e3)
-                    out["control"].append(timed.last_ns / 1e3)
+                    for name, value in (("leader_rx", t1 - t0), ("leader_rx_cpu", c1 - c0),
+                                        ("overhead", t2 - t1 - timed.last_ns), ("overhead_cpu", c2 - c1 - timed.last_cpu_ns),
+                                        ("control", timed.last_ns), ("control_cpu", timed.last_cpu_ns)):
+                        out[name].append(value / 1e3)
             assert proc.rec.messages >= 4 * (ticks - 1), "every tick recorded (status, cmd, state_in, target)"
             assert proc.vehicle.armed, "the follower armed and flew"
         finally:

@@ -85,10 +85,15 @@ def bench_loop(a) -> list[Figure]:
     from bench_loop_tick import measure
 
     s = measure(1000 if a.quick else 10000)
-    med, p99 = statistics.median(s["overhead"]), Stats.of("", s["overhead"]).p99
-    return [figure("autopilot tick beyond the law", "us", s["overhead"], [("control law", s["control"])],
-                   "p50 <= 60 us, p99 <= 200 us", med <= 60.0 and p99 <= 200.0),
-            figure("leader MAVLink rx per tick", "us", s["leader_rx"], [("control law", s["control"])])]
+    out = []
+    for clock in ("", "_cpu"):
+        what = " (thread CPU)" if clock else ""
+        x = Stats.of("", s["overhead" + clock])
+        out += [figure(f"autopilot tick beyond the law{what}", "us", s["overhead" + clock],
+                       [("control law", s["control" + clock])], "p50 <= 60 us, p99 <= 200 us",
+                       x.median <= 60.0 and x.p99 <= 200.0),
+                figure(f"leader MAVLink rx per tick{what}", "us", s["leader_rx" + clock])]
+    return out
 
 
 def bench_plant(a) -> list[Figure]:
