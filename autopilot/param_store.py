@@ -241,7 +241,10 @@ class ParamStore:
         return f"kept as {aside.name}"
 
     def get(self, name: str) -> Any:
-        return self.values[self.spec(name).name]
+        try:
+            return self.values[name]  # a canonical name (every call in the loop, ~20 a tick)
+        except KeyError:
+            return self.values[self.spec(name).name]
 
     def set(self, name: str, value: Any) -> Any:
         """Validate, store (float32-rounded like MAVLink will show it) and persist atomically."""

@@ -271,7 +271,7 @@ def run_swarm(a, sw: Swarm, log_dir: Path, scn, ids: list[int], pacing: str, sto
     """Start the plant, the leader's relay and the followers; wait for the end; 0, or 1 if one died."""
     plant_argv = [_cmd("usv-plant"), "--scenario", str(log_dir / "scenario.toml"), "--zenoh",
                   f"tcp/127.0.0.1:{ports.zenoh_port}", "--pacing", pacing, "--speedup", str(a.speedup), "--mcap",
-                  str(log_dir / "plant.mcap"), "--wait-autopilots", str(len(ids)), "--wait-timeout", "60"]
+                  str(log_dir / "plant.mcap"), "--wait-autopilots", str(len(ids)), "--wait-relays", "--wait-timeout", "60"]
     if a.duration:
         plant_argv += ["--duration", str(a.duration)]
     try:
@@ -283,11 +283,11 @@ def run_swarm(a, sw: Swarm, log_dir: Path, scn, ids: list[int], pacing: str, sto
             p = sw.start(name, proxy_argv(a.leader_link_cfg, a.speedup, ports.peer_port(vid), scn.leader_id, i),
                          log_dir / f"link-proxy-{vid}.log")
             sw.wait_ready(name, p, log_dir / f"link-proxy-{vid}.log")
-        for vid in [scn.leader_id] + ids:
-            name = f"autopilot {vid}"
-            p = sw.start(name, [_cmd("usv-autopilot"), "--config", str(log_dir / f"vessel-{vid}.toml")],
-                         log_dir / f"autopilot-{vid}.log")
-            sw.wait_ready(name, p, log_dir / f"autopilot-{vid}.log")
+        logs = {vid: log_dir / f"autopilot-{vid}.log" for vid in [scn.leader_id] + ids}
+        aps = {vid: sw.start(f"autopilot {vid}", [_cmd("usv-autopilot"), "--config", str(log_dir / f"vessel-{vid}.toml")],
+                             lg) for vid, lg in logs.items()}
+        for vid, p in aps.items():  # all started at once: the plant waits for every one (--wait-relays)
+            sw.wait_ready(f"autopilot {vid}", p, logs[vid])
         sw.wait_ready("plant", plant, log_dir / "plant.log")
         print(f"ready: {len(ids)} followers + leader {scn.leader_id} ({pacing}), logs in {log_dir}")
         print(f"  ground station: QGroundControl on UDP {ports.gcs_port}, or "

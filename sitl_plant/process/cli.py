@@ -2,7 +2,7 @@
 
     usv-plant --scenario NAME|FILE [--preset P] [--set k=v ...] [--zenoh tcp/127.0.0.1:7447]
               [--connect ENDPOINT ...] [--pacing realtime|lockstep] [--speedup X]
-              [--duration S] [--mcap FILE] [--wait-autopilots N] [--wait-timeout S]
+              [--duration S] [--mcap FILE] [--wait-autopilots N] [--wait-relays] [--wait-timeout S]
 
 Every payload travels in the typed envelope application/protobuf;usv.v1.<Message> (zenoh encoding,
 autopilot/zenoh_link.py payload_encoding); a sample of another type is rejected as wrong_type.
@@ -102,9 +102,12 @@ class PlantProcess:
                 if n == 1 or n % 100 == 0:
                     log.warning("dropped command on %s: %s (%d so far for this reason)", key, reason, n)
 
-    def wait_for_autopilots(self, n: int, timeout_s: float) -> bool:
+    def wait_for_autopilots(self, n: int, timeout_s: float, relays: bool = False) -> bool:
+        """Before tick 0: until n autopilots (and, with ``relays``, a relay of every kinematic
+        vessel) are alive; False after timeout_s."""
         end = time.monotonic() + timeout_s
-        while len(self.participants.live_autopilots()) < n and not self.stop.is_set():
+        p = self.participants
+        while (len(p.live_autopilots()) < n or (relays and p.missing_relays())) and not self.stop.is_set():
             if time.monotonic() > end:
                 return False
             time.sleep(0.01)
@@ -272,6 +275,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--mcap", default=None, help="record every physics tick to this MCAP file")
     ap.add_argument("--wait-autopilots", type=non_negative_int, default=0,
                     help="before tick 0, wait for N live autopilots")
+    ap.add_argument("--wait-relays", action="store_true",
+                    help="before tick 0, also wait for a live relay of every kinematic vessel (the swarm starts "
+                         "every process at once)")
     ap.add_argument("--wait-timeout", type=positive_float, default=30.0)
     ap.add_argument("--log-level", default="INFO", type=str.upper,
                     choices=("DEBUG", "INFO", "WARNING", "ERROR", "CRITICAL"))
@@ -305,9 +311,11 @@ def _main(argv: list[str] | None) -> int:
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     try:
-        if args.wait_autopilots and not proc.wait_for_autopilots(args.wait_autopilots, args.wait_timeout):
-            log.error("only %d of %d autopilots alive after %.0f s", len(proc.participants.live_autopilots()),
-                      args.wait_autopilots, args.wait_timeout)
+        waiting = args.wait_autopilots or args.wait_relays
+        if waiting and not proc.wait_for_autopilots(args.wait_autopilots, args.wait_timeout, args.wait_relays):
+            log.error("only %d of %d autopilots alive after %.0f s (relays missing: %s)",
+                      len(proc.participants.live_autopilots()), args.wait_autopilots, args.wait_timeout,
+                      proc.participants.missing_relays() if args.wait_relays else "not waited for")
         print("ready", flush=True)
         return proc.run()
     finally:

@@ -52,6 +52,11 @@ class Participants:
         with self._lock:
             return [vid for vid in self._dynamic if vid in self._autopilots]
 
+    def missing_relays(self) -> list[int]:
+        """The kinematic vessels with no live relay."""
+        with self._lock:
+            return [vid for vid in self._kinematic if vid not in self._relays]
+
     def lockstep_members(self) -> list[int]:
         """Everyone whose answer a lockstep tick waits for."""
         with self._lock:
