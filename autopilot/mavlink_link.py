@@ -38,6 +38,7 @@ from typing import Callable
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mav
 
+from autopilot.mavlink_frame import pack
 from autopilot.signing_store import NEW_STREAM_WINDOW, SigningStore
 from autopilot.udp_guard import UdpinGuard, UdpinPolicy
 
@@ -179,14 +180,15 @@ class MavlinkLink:
 
     def send(self, msg) -> None:
         """To every endpoint. Every message goes to all of them, so their sequence numbers move
-        together and, unsigned, one packing serves all (the relay has one endpoint per follower:
-        packing was most of its telemetry cost); signed, each endpoint signs its own frame."""
+        together and, unsigned, one packing (mavlink_frame.py) serves all (the relay has one
+        endpoint per follower: packing was most of its telemetry cost); signed, each endpoint
+        signs its own frame."""
         with self._send_lock:
             if self.conns and self.conns[0].mav.signing.sign_outgoing:
                 for c in self.conns:
                     self._write(c, msg.pack(c.mav))
                 return
-            buf = msg.pack(self.conns[0].mav) if self.conns else b""
+            buf = pack(msg, self.conns[0].mav) if self.conns else b""
             for c in self.conns:
                 self._write(c, buf)
 
