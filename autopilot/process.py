@@ -49,14 +49,16 @@ from autopilot.geodesy import GeoOrigin
 from autopilot.leader_input import LeaderInput
 from autopilot.mavlink_link import MavlinkLink
 from autopilot.mavlink_vehicle import MavlinkVehicle
-from autopilot.msgs import CommandMode
+from autopilot.msgs import ActuatorCommand, CommandMode, ControllerStatus
+from autopilot.msgs import VesselState as VesselStateMsg
 from autopilot.navigation import Navigator
 from autopilot.own_state import OwnStateInput, as_vessel_state
 from autopilot.pacing import LockstepPacer, RealtimePacer, Tick
 from autopilot.param_store import ParamStore
 from autopilot.readiness import Readiness, make_mission
 from autopilot.recorder import McapRecorder
-from autopilot.records import command_message, new_epoch, status_message, stop_message, target_message
+from autopilot.records import (command_message, new_epoch, status_message, stop_message, target_message,
+                               tick_topics)
 from autopilot.roles import make_role
 from autopilot.viz import ViewerFeed
 from autopilot.zenoh_link import ZenohLink
@@ -85,18 +87,19 @@ class TickLog:
     tracked target), and the viewer channels (viz.py: MCAP and zenoh)."""
 
     def __init__(self, sysid: int, rec: McapRecorder, store: ParamStore, viewer: ViewerFeed) -> None:
-        self.topic, self.rec, self.store, self.viewer = f"usv/{sysid}", rec, store, viewer
+        self.topics, self.rec, self.store, self.viewer = tick_topics(sysid), rec, store, viewer
+        self.target_msg = VesselStateMsg()  # filled each tick (records.py)
 
     def record(self, stamp: int, state_tick: int, seq: int, status, own_msg, plan, cmd_msg) -> None:
-        wall, topic = time.time_ns(), self.topic
-        self.rec.write(f"{topic}/status", status, stamp, wall)
+        wall, topics = time.time_ns(), self.topics
+        self.rec.write(topics["status"], status, stamp, wall)
         if cmd_msg is not None:
-            self.rec.write(f"{topic}/cmd", cmd_msg, stamp, wall)
+            self.rec.write(topics["cmd"], cmd_msg, stamp, wall)
         if own_msg is not None:
-            self.rec.write(f"{topic}/state_in", own_msg, stamp, wall)
+            self.rec.write(topics["state_in"], own_msg, stamp, wall)
         if plan is not None and plan.target is not None:
-            self.rec.write(f"{topic}/target", target_message(self.store.get("FOLL_SYSID"), stamp, seq, state_tick,
-                                                             plan.target), stamp, wall)
+            self.rec.write(topics["target"], target_message(self.store.get("FOLL_SYSID"), stamp, seq, state_tick,
+                                                            plan.target, out=self.target_msg), stamp, wall)
         point = None if plan is None or plan.target is None else slot_position(plan.target, plan.geometry)
         self.viewer.record(stamp, wall, own_msg, point)
 
@@ -130,6 +133,7 @@ class AutopilotProcess:
         self.viewer.publish = self.zenoh.publish_viz
         self.tick_log = TickLog(cfg.sysid, self.rec, self.store, self.viewer)
         self.seq, self.epoch = 0, new_epoch()  # commands: order within this start's epoch
+        self._msgs = (ActuatorCommand(), ControllerStatus())  # filled each tick (records.py)
         self.t_start = time.monotonic()
         self.pacer = (LockstepPacer(self.own_input, self._keep_gcs_fed) if self.lockstep
                       else RealtimePacer(cfg.rate_hz, cfg.time_scale, self.stop))
@@ -222,12 +226,12 @@ class AutopilotProcess:
                 cmd, st = self.ctrl.update(1.0 / self.cfg.rate_hz, own, plan.target, plan.geometry)
                 tau_u, tau_r = cmd.tau_u_n, cmd.tau_r_nm
             cmd_msg = command_message(self.cfg.sysid, stamp, self.seq, state_tick, tau_u, tau_r, plan.mode,
-                                      epoch=self.epoch)
+                                      epoch=self.epoch, out=self._msgs[0])
             self.zenoh.publish_cmd(cmd_msg.SerializeToString())
         status = status_message(sysid=self.cfg.sysid, stamp_ns=stamp, seq=self.seq, tick=tick, st=st, tau_u_n=tau_u,
                                 tau_r_nm=tau_r, compute_ns=time.monotonic_ns() - t0, leader_age_s=leader_age,
                                 state_age_s=state_age, mode=int(self.vehicle.mode), failsafe=self.role.failsafe,
-                                overruns=self.pacer.overruns)
+                                overruns=self.pacer.overruns, out=self._msgs[1])
         if plan is not None:
             self.zenoh.publish_status(status.SerializeToString())
         self.tick_log.record(stamp, state_tick, self.seq, status, own_msg, plan, cmd_msg if plan is not None else None)
@@ -241,8 +245,8 @@ class AutopilotProcess:
             self.vehicle.system_time(own_msg.stamp_ns // 1_000_000)  # the watermark for vessels following this one
             if not self.role.commands:  # the relay: acknowledge the tick, its telemetry is out
                 self.zenoh.publish_cmd(command_message(self.cfg.sysid, stamp, self.seq, state_tick, 0.0, 0.0,
-                                                       CommandMode.COMMAND_MODE_MANUAL,
-                                                       epoch=self.epoch).SerializeToString())
+                                                       CommandMode.COMMAND_MODE_MANUAL, epoch=self.epoch,
+                                                       out=self._msgs[0]).SerializeToString())
 
     def close(self) -> None:
         self.stop.set()

@@ -1,6 +1,10 @@
 """The messages one loop tick produces, built from what the loop knows: the ActuatorCommand
 (zenoh + MCAP), the ControllerStatus with the loop timing (zenoh + MCAP), the tracked target
 (MCAP) and the vehicle's telemetry snapshot (MAVLink streams). Pure builders, no I/O.
+
+The per-tick builders fill the message given as ``out`` (the loop keeps one of each: no schema
+object allocated per tick) and set every field each time, so a reused message carries nothing
+over from the tick before; without ``out`` they return a new one.
 """
 
 from __future__ import annotations
@@ -23,15 +27,22 @@ def _age_ns(age_s: float) -> int:
     return int(min(age_s, 1e9) * 1e9) if math.isfinite(age_s) else -1
 
 
+def tick_topics(sysid: int) -> dict[str, str]:
+    """The loop's MCAP topic names (filled messages, ``out``, are recorded under these), formatted once."""
+    return {k: f"usv/{sysid}/{k}" for k in ("status", "cmd", "state_in", "target")}
+
+
 def new_epoch() -> int:
     """This process start's id for its commands (ActuatorCommand.epoch): random, never 0."""
     return int.from_bytes(os.urandom(8), "little") | 1
 
 
 def command_message(sysid: int, stamp_ns: int, seq: int, state_tick: int, tau_u_n: float, tau_r_nm: float,
-                    mode: CommandMode, *, epoch: int) -> ActuatorCommand:
-    return ActuatorCommand(schema_version=SCHEMA_VERSION, vessel_id=sysid, stamp_ns=stamp_ns, seq=seq,
-                           state_tick=state_tick, tau_u_n=tau_u_n, tau_r_nm=tau_r_nm, mode=mode, epoch=epoch)
+                    mode: CommandMode, *, epoch: int, out: ActuatorCommand | None = None) -> ActuatorCommand:
+    m = ActuatorCommand() if out is None else out
+    m.schema_version, m.vessel_id, m.stamp_ns, m.seq, m.state_tick = SCHEMA_VERSION, sysid, stamp_ns, seq, state_tick
+    m.tau_u_n, m.tau_r_nm, m.mode, m.epoch = tau_u_n, tau_r_nm, mode, epoch
+    return m
 
 
 def stop_message(sysid: int, seq: int, *, epoch: int) -> ActuatorCommand:
@@ -42,25 +53,32 @@ def stop_message(sysid: int, seq: int, *, epoch: int) -> ActuatorCommand:
 
 def status_message(*, sysid: int, stamp_ns: int, seq: int, tick, st, tau_u_n: float, tau_r_nm: float,
                    compute_ns: int, leader_age_s: float, state_age_s: float, mode: int, failsafe: bool,
-                   overruns: int) -> ControllerStatus:
+                   overruns: int, out: ControllerStatus | None = None) -> ControllerStatus:
     """``tick`` is the pacing's Tick; ``st`` the controller's status record, or None when it did not run."""
-    m = ControllerStatus(schema_version=SCHEMA_VERSION, vessel_id=sysid, stamp_ns=stamp_ns, seq=seq,
-                         tau_u_n=tau_u_n, tau_r_nm=tau_r_nm, tick=tick.index, deadline_ns=tick.deadline_ns,
-                         lateness_ns=tick.lateness_ns, compute_ns=compute_ns, leader_age_ns=_age_ns(leader_age_s),
-                         state_age_ns=_age_ns(state_age_s))
+    m = ControllerStatus() if out is None else out
+    m.schema_version, m.vessel_id, m.stamp_ns, m.seq, m.tau_u_n, m.tau_r_nm = (SCHEMA_VERSION, sysid, stamp_ns, seq,
+                                                                               tau_u_n, tau_r_nm)
+    m.tick, m.deadline_ns, m.lateness_ns, m.compute_ns = tick.index, tick.deadline_ns, tick.lateness_ns, compute_ns
+    m.leader_age_ns, m.state_age_ns = _age_ns(leader_age_s), _age_ns(state_age_s)
     for f in STATUS_COPY:
         setattr(m, f, math.nan if st is None else float(getattr(st, f)))
     if st is not None:
         m.sat_u, m.sat_r, m.fault = bool(st.sat_u), bool(st.sat_r), bool(st.fault)
+    else:
+        m.sat_u = m.sat_r = m.fault = False
     m.mode, m.failsafe, m.overruns = mode, failsafe, overruns
     return m
 
 
-def target_message(vessel_id: int, stamp_ns: int, seq: int, state_tick: int, target: VesselState) -> VesselStateMsg:
+def target_message(vessel_id: int, stamp_ns: int, seq: int, state_tick: int, target: VesselState,
+                   out: VesselStateMsg | None = None) -> VesselStateMsg:
     """What the controller tracked (leader estimate, hold point or path point), as a kinematic state."""
-    return VesselStateMsg(schema_version=SCHEMA_VERSION, vessel_id=vessel_id, stamp_ns=stamp_ns, seq=seq,
-                          tick=state_tick, x_n_m=target.x_m, y_e_m=target.y_m, psi_rad=target.psi_rad,
-                          u_ms=target.u_ms, v_ms=target.v_ms, r_rads=target.r_rads, kinematic=True)
+    m = VesselStateMsg() if out is None else out
+    m.schema_version, m.vessel_id, m.stamp_ns, m.seq, m.tick = SCHEMA_VERSION, vessel_id, stamp_ns, seq, state_tick
+    m.x_n_m, m.y_e_m, m.psi_rad, m.u_ms, m.v_ms, m.r_rads = (target.x_m, target.y_m, target.psi_rad, target.u_ms,
+                                                             target.v_ms, target.r_rads)
+    m.kinematic = True
+    return m
 
 
 def telemetry(own: VesselStateMsg | None, boot_ms: int, failsafe: bool) -> Telemetry:

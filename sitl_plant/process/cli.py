@@ -85,6 +85,9 @@ class PlantProcess:
                                               "physics_step_s": scn.physics_step_s})
         self.lockstep_timeouts = 0
         self.overruns = 0
+        self.clock_msg, self.tick_msg = SimClock(schema_version=SCHEMA_VERSION, physics_step_ns=self.core.h_ns,
+                                                 pacing=self.pacing, speedup=args.speedup), PlantTick()  # reused
+        self.topics = _topics(self.core.kinematic_ids + self.core.ids)
 
     # zenoh callbacks (zenoh threads): only enqueue
     def _on_cmd(self, sample) -> None:  # another type on the key: rejected as wrong_type, not decoded
@@ -170,39 +173,34 @@ class PlantProcess:
             for m in measured:
                 self.state_pubs[m.vessel_id].put(m.SerializeToString())
             if self.rec and measured is not states:
-                _record_measured(self.rec, measured, core.t_ns, wall)
+                _record_measured(self.rec, self.topics, measured, core.t_ns, wall)
             if self.pacing == Pacing.PACING_LOCKSTEP:
                 waited = self._lockstep_wait(k)
         for vid in core.apply_timeouts():
             self.viewer.note(core.t_ns, f"vessel {vid}: command older than {core.settings.cmd_timeout_s:.2f} s, thrust and torque zeroed")
-        clock = SimClock(schema_version=SCHEMA_VERSION, stamp_ns=core.t_ns, tick=k, physics_step_ns=core.h_ns,
-                         pacing=self.pacing, speedup=self.args.speedup)
+        clock = self.clock_msg  # one message, its two moving fields set each tick
+        clock.stamp_ns, clock.tick = core.t_ns, k
         self.clock_pub.put(clock.SerializeToString())
         if self.rec:
             self._record(states, wall)
         t_sim = core.t_ns
         core.step()
         if self.rec:
-            n_stale = sum(core.stale)
-            self.rec.write("plant/tick", PlantTick(
-                schema_version=SCHEMA_VERSION, stamp_ns=t_sim, tick=k, wall_ns=wall, lateness_ns=lateness_ns,
-                compute_ns=time.monotonic_ns() - start - waited, waited_ns=waited,
-                commands_fresh=len(core.ids) - n_stale, commands_stale=n_stale,
-                lockstep_timeouts=self.lockstep_timeouts, rejected_total=sum(core.rejected.values()),
-            ), t_sim, wall)
+            self.rec.write("plant/tick", _tick_message(self.tick_msg, core, t_sim, k, wall, lateness_ns, time.monotonic_ns()
+                                                       - start - waited, waited, self.lockstep_timeouts), t_sim, wall)
 
     def _record(self, states, wall) -> None:
-        core, rec = self.core, self.rec
+        core, rec, topics = self.core, self.rec, self.topics
         t = core.t_ns
         for m in states if states is not None else core.state_messages(publish=False):
-            rec.write(f"usv/{m.vessel_id}/state", m, t, wall)
+            rec.write(topics[m.vessel_id]["state"], m, t, wall)
             self.viewer.state(m, t, wall)
         held = core.held_messages() if core.scn.impairments.thrusters.enabled else []
         for topic, msgs in (("cmd_applied", core.applied_messages()), ("cmd_held", held)):
             for m in msgs:
-                rec.write(f"usv/{m.vessel_id}/{topic}", m, t, wall)
+                rec.write(topics[m.vessel_id][topic], m, t, wall)
         for m in core.load_messages():
-            rec.write(f"usv/{m.vessel_id}/loads", m, t, wall)
+            rec.write(topics[m.vessel_id]["loads"], m, t, wall)
 
     def close(self) -> None:
         core = self.core
@@ -254,11 +252,27 @@ class PlantViewer:
             self.rec.write("plant/log", fill_log(self.log_msg, t_ns, MAV_SEVERITY_WARNING, text), t_ns)
 
 
-def _record_measured(rec, measured, t_ns: int, wall: int) -> None:
+def _topics(ids: list[int]) -> dict[int, dict[str, str]]:
+    """Each vessel's MCAP topic names, formatted once (not per record)."""
+    return {vid: {k: f"usv/{vid}/{k}" for k in ("state", "cmd_applied", "cmd_held", "loads", "state_measured")}
+            for vid in ids}
+
+
+def _record_measured(rec, topics, measured, t_ns: int, wall: int) -> None:
     """The followers' states as sent to the autopilots (with [impairments.own_state])."""
     for m in measured:
         if not m.kinematic:
-            rec.write(f"usv/{m.vessel_id}/state_measured", m, t_ns, wall)
+            rec.write(topics[m.vessel_id]["state_measured"], m, t_ns, wall)
+
+
+def _tick_message(m: PlantTick, core, t_sim: int, k: int, wall: int, lateness_ns: int, compute_ns: int,
+                  waited_ns: int, lockstep_timeouts: int) -> PlantTick:
+    """The tick's timing record, every field of the one reused message set."""
+    n_stale = sum(core.stale)
+    m.schema_version, m.stamp_ns, m.tick, m.wall_ns, m.lateness_ns = SCHEMA_VERSION, t_sim, k, wall, lateness_ns
+    m.compute_ns, m.waited_ns, m.commands_fresh, m.commands_stale = compute_ns, waited_ns, len(core.ids) - n_stale, n_stale
+    m.lockstep_timeouts, m.rejected_total = lockstep_timeouts, sum(core.rejected.values())
+    return m
 
 
 def build_parser() -> argparse.ArgumentParser:
