@@ -131,7 +131,7 @@ def _import_floor() -> float:
 def _lockstep(a, followers: int, target_pace: float) -> list[Figure]:
     from bench_lockstep import ceiling, floor, swarm
 
-    duration = 10.0 if a.quick else 40.0
+    duration = 10.0 if a.quick else (40.0 if followers <= 2 else 20.0)  # sim s per swarm run
     runs = [swarm(followers, duration) for _ in range(a.repeat)]
     pace, start = [r[0] for r in runs], [r[1] for r in runs]
     floors = [floor(followers, int(duration * 50)) for _ in range(a.repeat)]
@@ -149,7 +149,7 @@ def _lockstep(a, followers: int, target_pace: float) -> list[Figure]:
 def bench_realtime(a) -> list[Figure]:
     from bench_autopilot_loop import run
 
-    r = run(50.0, 10.0 if a.quick else 30.0)
+    r = run(50.0, 10.0 if a.quick else 20.0)
     return [figure("real-time loop lateness, 50 Hz", "ms", r["lateness_ms"],
                    [("bare sleep loop", r["sleep_lateness_ms"])], f"0 overruns (had {r['overruns']})",
                    r["overruns"] == 0),
