@@ -178,9 +178,8 @@ class PlantProcess:
                 waited = self._lockstep_wait(k)
         for vid in core.apply_timeouts():
             self.viewer.note(core.t_ns, f"vessel {vid}: command older than {core.settings.cmd_timeout_s:.2f} s, thrust and torque zeroed")
-        clock = self.clock_msg  # one message, its two moving fields set each tick
-        clock.stamp_ns, clock.tick = core.t_ns, k
-        self.clock_pub.put(clock.SerializeToString())
+        self.clock_msg.stamp_ns, self.clock_msg.tick = core.t_ns, k  # its other fields never change
+        self.clock_pub.put(self.clock_msg.SerializeToString())
         if self.rec:
             self._record(states, wall)
         t_sim = core.t_ns
