@@ -25,6 +25,8 @@ def test_run_writes_metrics_series_and_figures(tmp_path, name):
         assert v["settle_distance_s"] is not None
     for png in ("trajectories", "errors", "velocities", "forces"):
         assert (out / f"{png}.png").stat().st_size > 10_000
+        assert (out / f"{png}.svg").read_text().lstrip().startswith("<?xml") and "<svg" in (out / f"{png}.svg").read_text()
+        assert (out / f"{png}.pdf").read_bytes()[:5] == b"%PDF-"
     z = np.load(out / "timeseries.npz")
     assert z["state"].shape[1:] == (2, 6) and np.all(np.isfinite(z["state"]))
     assert json.loads((out / "scenario.json").read_text())["name"] == name
@@ -84,3 +86,22 @@ def test_robustness_quick_writes_the_envelope(tmp_path):
     bad = subprocess.run([cli("usv-sim"), "robustness", "--quick", "--cells", "nope", "--out", str(tmp_path)],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "unknown cell" in bad.stderr
+
+
+def test_figures_are_png_at_the_asked_dpi_and_vector_svg_and_pdf(tmp_path, monkeypatch):
+    import struct
+
+    from sitl_plant.study import figures
+
+    plt = figures._plt()
+    for dpi, expect_px in (("", 4 * figures.PNG_DPI), ("300", 1200)):
+        monkeypatch.setenv("USV_FIGURE_DPI", dpi)
+        fig, ax = plt.subplots(figsize=(4, 3))
+        ax.plot([0, 1], [0, 1])
+        path = figures.save(fig, tmp_path / f"f{dpi}.png", plt)
+        width_px = struct.unpack(">I", path.read_bytes()[16:20])[0]  # PNG IHDR width
+        assert width_px == round(expect_px), (dpi, width_px)
+        assert path.with_suffix(".pdf").read_bytes()[:5] == b"%PDF-" and "<svg" in path.with_suffix(".svg").read_text()
+    monkeypatch.setenv("USV_FIGURE_DPI", "lots")
+    with pytest.raises(ValueError, match="USV_FIGURE_DPI"):
+        figures.png_dpi()

@@ -50,7 +50,7 @@ def cmd_run(args) -> int:
     summary = {k: v for k, v in metrics.items() if k not in ("overrides", "tag")}
     print(json.dumps(summary, indent=2))
     print(f"wrote {args.out}/metrics.json, timeseries.npz, scenario.json"
-          + ("" if args.no_figures else ", trajectories/errors/velocities/forces.png"), file=sys.stderr)
+          + ("" if args.no_figures else ", trajectories/errors/velocities/forces (.png .svg .pdf)"), file=sys.stderr)
     return 0 if metrics["stable"] else 3
 
 

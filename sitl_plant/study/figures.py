@@ -1,8 +1,12 @@
 """Paper-style figures (cf. Figs. 2-9): trajectories, distance/angle errors, velocities, and
-forces/torques. Needs the ``sim`` extra (matplotlib); headless (Agg)."""
+forces/torques. Needs the ``sim`` extra (matplotlib); headless (Agg).
+
+Every figure is written three times, same stem: a PNG for a quick look (``PNG_DPI``, 110 dpi;
+``USV_FIGURE_DPI=300`` for print), and vector SVG and PDF for papers (``save``)."""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -40,7 +44,7 @@ def write_figures(res, scn, out_dir: Path, title: str = "") -> list[Path]:
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
     ax.set_title(f"{head}\ntrajectories (NED)", fontsize=9)
-    paths.append(_save(fig, out_dir / "trajectories.png", plt))
+    paths.append(save(fig, out_dir / "trajectories.png", plt))
 
     err_l, err_a = [], []
     for i in range(len(ids)):
@@ -61,7 +65,7 @@ def write_figures(res, scn, out_dir: Path, title: str = "") -> list[Path]:
         a.grid(alpha=0.3)
         a.legend(fontsize=8)
     axs[0].set_title(f"{head}\nvelocities", fontsize=9)
-    paths.append(_save(fig, out_dir / "velocities.png", plt))
+    paths.append(save(fig, out_dir / "velocities.png", plt))
 
     paths.append(_two_panel(plt, t, ids, ([res.tau[:, i, 0] for i in range(len(ids))], "τu (N)"),
                             ([res.tau[:, i, 1] for i in range(len(ids))], "τr (N·m)"),
@@ -80,11 +84,31 @@ def _two_panel(plt, t, ids, top, bottom, title: str, path: Path) -> Path:
         ax.legend(fontsize=8)
     axs[1].set_xlabel("time (s)")
     axs[0].set_title(title, fontsize=9)
-    return _save(fig, path, plt)
+    return save(fig, path, plt)
 
 
-def _save(fig, path: Path, plt) -> Path:
+PNG_DPI = 110.0
+VECTOR_FORMATS = ("svg", "pdf")
+
+
+def png_dpi() -> float:
+    """PNG resolution: USV_FIGURE_DPI (e.g. 300) when set, else PNG_DPI."""
+    raw = os.environ.get("USV_FIGURE_DPI", "")
+    try:
+        dpi = float(raw) if raw else PNG_DPI
+    except ValueError:
+        raise ValueError(f"USV_FIGURE_DPI={raw!r} is not a number") from None
+    if not 20.0 <= dpi <= 1200.0:
+        raise ValueError(f"USV_FIGURE_DPI={raw!r} is outside 20 ... 1200")
+    return dpi
+
+
+def save(fig, path: Path, plt) -> Path:
+    """path (.png) at png_dpi(), and the same figure as .svg and .pdf beside it; closes fig."""
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=png_dpi())
+    for ext in VECTOR_FORMATS:
+        fig.savefig(path.with_suffix("." + ext))
     plt.close(fig)
     return path
+

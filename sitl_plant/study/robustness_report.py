@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .figures import save
 from .plan import SCENARIOS
 from .robustness_cells import CELLS, LAWS, TARGETS
 
@@ -116,6 +117,4 @@ def _figures(out: Path, summ: dict) -> None:
                             va="center", fontsize=7)
         ax.set_title(title + ("" if key == "rate" else " (colour: log10)"))
         fig.colorbar(im, ax=ax)
-        fig.tight_layout()
-        fig.savefig(out / fname, dpi=120)
-        plt.close(fig)
+        save(fig, out / fname, plt)
