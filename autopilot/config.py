@@ -2,7 +2,8 @@
 
     [vehicle]   sysid, role (follower | leader | virtual-leader), arm_on_start (default false)
     [mavlink]   endpoints (pymavlink strings, several), signing_key_file
-    [zenoh]     endpoint the process connects to (the plant or the boat's drivers)
+    [zenoh]     endpoint the process connects to (the plant or the boat's drivers); optional
+                namespace (a prefix on every key: usv-swarm -I N gives each instance its own)
     [loop]      rate_hz, pacing (realtime | lockstep), time_scale (SITL speed-up; 1 on a boat)
     [paths]     log_dir (MCAP), param_file (persistent parameters), mission_file (the leader's
                 mission; default mission-<sysid>.json next to param_file)
@@ -25,6 +26,7 @@ from __future__ import annotations
 
 import enum
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -81,6 +83,7 @@ class AutopilotConfig:
     mission_file: Path | None = None
     fix_type: FixType = FixType.FIX_3D
     signing_key_file: Path | None = None
+    zenoh_namespace: str | None = None  # [zenoh] namespace: a swarm instance's key prefix (zenoh_link.py)
     params: dict[str, Any] = field(default_factory=dict)
     waypoints: list[tuple[float, float]] = field(default_factory=list)
     source: str = ""
@@ -94,7 +97,7 @@ class AutopilotConfig:
 _KNOWN = {
     "vehicle": {"sysid", "role", "arm_on_start"},
     "mavlink": {"endpoints", "signing_key_file"},
-    "zenoh": {"endpoint"},
+    "zenoh": {"endpoint", "namespace"},
     "loop": {"rate_hz", "pacing", "time_scale"},
     "paths": {"log_dir", "param_file", "mission_file"},
     "state": {"fix_type"},
@@ -234,6 +237,9 @@ def validate(doc: dict, source: str = "", base: Path = Path(".")) -> AutopilotCo
     endpoints = f.get("mavlink", "endpoints", "list", [])
     key_file = f.get("mavlink", "signing_key_file", "str", "", required=False)
     zen = f.get("zenoh", "endpoint", "str", "")
+    namespace = f.get("zenoh", "namespace", "str", "", required=False)
+    if namespace and not re.fullmatch(r"[A-Za-z0-9_-]{1,64}", namespace):
+        f.problems.append(f"zenoh.namespace: {namespace!r} is not 1..64 letters, digits, '_' or '-'")
     f.problems += _endpoint_problems(endpoints or [], zen, path_of(key_file))
     rate = f.get("loop", "rate_hz", "num", 50.0)
     f.in_range("loop.rate_hz", rate, 1.0, 1000.0, "Hz")
@@ -263,5 +269,5 @@ def validate(doc: dict, source: str = "", base: Path = Path(".")) -> AutopilotCo
         log_dir=path_of(log_dir), param_file=pf, mission_file=mf, fix_type=FixType(fix), origin_lat_deg=float(lat),
         origin_lon_deg=float(lon), arm_on_start=arm, time_scale=float(scale), signing_key_file=path_of(key_file),
         params={k.upper(): v for k, v in params.items()}, waypoints=[(float(a), float(b)) for a, b in wps],
-        source=source,
+        source=source, zenoh_namespace=namespace or None,
     )

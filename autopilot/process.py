@@ -129,7 +129,7 @@ class AutopilotProcess:
                                self._clock, self._now)
         self.rec.on_fail = self.ready.recording_failed
         self.zenoh = ZenohLink(cfg.sysid, cfg.zenoh_endpoint, self.role.liveliness, self.own_input.on_sample,
-                               on_plant=self.ready.plant_alive)
+                               on_plant=self.ready.plant_alive, namespace=cfg.zenoh_namespace)
         self.viewer.publish = self.zenoh.publish_viz
         self.tick_log = TickLog(cfg.sysid, self.rec, self.store, self.viewer)
         self.seq, self.epoch = 0, new_epoch()  # commands: order within this start's epoch

@@ -9,10 +9,15 @@ import json
 from autopilot.console_script import PortBusy, UserMistake
 
 
-def zenoh_config(listen: list[str], connect: list[str] | None = None):
+def zenoh_config(listen: list[str], connect: list[str] | None = None, namespace: str | None = None):
+    """namespace: zenoh's session namespace, a prefix on every key on the wire (``usv-i3/usv/2/state``)
+    that the session's own code never sees; one swarm instance's processes share it, so another
+    instance's keys are invisible to them even when the sessions meet."""
     import zenoh
 
     c = zenoh.Config()
+    if namespace:
+        c.insert_json5("namespace", json.dumps(namespace))
     c.insert_json5("mode", '"peer"')
     c.insert_json5("scouting/multicast/enabled", "false")
     c.insert_json5("listen/endpoints", json.dumps(list(listen)))
@@ -43,13 +48,13 @@ def viz_encoding(schema: str):
     return zenoh.Encoding.APPLICATION_PROTOBUF.with_schema(schema)
 
 
-def open_session(listen: list[str], connect: list[str] | None = None):
+def open_session(listen: list[str], connect: list[str] | None = None, namespace: str | None = None):
     """A zenoh session; a listen endpoint already taken (another instance running) is PortBusy,
     an endpoint that is not <protocol>/<address> a UserMistake naming it."""
     import zenoh
 
     try:
-        return zenoh.open(zenoh_config(listen, connect))
+        return zenoh.open(zenoh_config(listen, connect, namespace))
     except zenoh.ZError as exc:
         if "Address already in use" in str(exc):
             raise PortBusy(f"zenoh cannot listen on {', '.join(listen)}: address already in use "
@@ -84,10 +89,11 @@ class ZenohLink:
             gone); usv/<id>/plant/stopped -> ``on_plant("stopped")``: it is a clean stop
     """
 
-    def __init__(self, sysid: int, endpoint: str, liveliness: str, on_state, on_plant=None) -> None:
+    def __init__(self, sysid: int, endpoint: str, liveliness: str, on_state, on_plant=None,
+                 namespace: str | None = None) -> None:
         import zenoh
 
-        self.session = open_session(["tcp/127.0.0.1:0"], [endpoint])
+        self.session = open_session(["tcp/127.0.0.1:0"], [endpoint], namespace)
         self._state_sub = self.session.declare_subscriber(
             f"usv/{sysid}/state", on_state)
         self._plant_subs = []

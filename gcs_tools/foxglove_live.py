@@ -38,7 +38,8 @@ def require_sdk() -> None:
 
 
 class FoxgloveBridge:
-    def __init__(self, zenoh_endpoint: str, port: int, vessel_ids: list[int], host: str = "127.0.0.1") -> None:
+    def __init__(self, zenoh_endpoint: str, port: int, vessel_ids: list[int], host: str = "127.0.0.1",
+                 namespace: str | None = None) -> None:
         import foxglove
 
         self._fg = foxglove
@@ -50,7 +51,7 @@ class FoxgloveBridge:
         for vid in vessel_ids:
             for suffix in SCHEMA_OF_SUFFIX:
                 self._channel(topic(vid, suffix))
-        self.session = open_session(["tcp/127.0.0.1:0"], [zenoh_endpoint])
+        self.session = open_session(["tcp/127.0.0.1:0"], [zenoh_endpoint], namespace)
         self._sub = self.session.declare_subscriber("viz/usv/*/*", self._on_sample)
 
     def _channel(self, name: str):

@@ -93,7 +93,8 @@ def formation_doc(scenario: str, n: int | None) -> dict:
 
 
 def vessel_toml(sysid: int, role: str, endpoints: list[str], zenoh_port: int, pacing: str, log_dir: Path,
-                origin: tuple[float, float], params: dict, time_scale: float = 1.0, param_dir: Path | None = None) -> str:
+                origin: tuple[float, float], params: dict, time_scale: float = 1.0, param_dir: Path | None = None,
+                namespace: str | None = None) -> str:
     eps = ", ".join(json.dumps(e) for e in endpoints)
     # SITL: arm at the first tick the pre-arm checks pass; the plant's state is RTK-grade truth; the
     # hulls run on the simulated battery (a virtual leader has none)
@@ -102,6 +103,7 @@ def vessel_toml(sysid: int, role: str, endpoints: list[str], zenoh_port: int, pa
     return (f"# written by usv-swarm\n[vehicle]\nsysid = {sysid}\nrole = \"{role}\"\narm_on_start = true\n"
             f"[state]\nfix_type = \"rtk_fixed\"\n"
             f"[mavlink]\nendpoints = [{eps}]\n[zenoh]\nendpoint = \"tcp/127.0.0.1:{zenoh_port}\"\n"
+            + (f"namespace = {json.dumps(namespace)}\n" if namespace else "") +
             f"[loop]\nrate_hz = 50.0\npacing = \"{pacing}\"\ntime_scale = {time_scale!r}\n[paths]\nlog_dir = \"{log_dir}\"\n"
             f"param_file = \"{param_dir or log_dir}/params-{sysid}.json\"\n[geodesy]\norigin_lat_deg = {origin[0]!r}\n"
             f"origin_lon_deg = {origin[1]!r}\n[params]\n{prm}\n")
@@ -155,7 +157,8 @@ class Swarm:
         """--foxglove: the bridge from the vessels' zenoh viewer channels to a WebSocket server."""
         from gcs_tools.foxglove_live import FoxgloveBridge
 
-        self.bridge = FoxgloveBridge(f"tcp/127.0.0.1:{ports.zenoh_port}", self.args.foxglove_port, vessel_ids)
+        self.bridge = FoxgloveBridge(f"tcp/127.0.0.1:{ports.zenoh_port}", self.args.foxglove_port, vessel_ids,
+                                     namespace=ports.zenoh_namespace)
         print(f"  live view: Foxglove WebSocket ws://127.0.0.1:{self.bridge.port} (Foxglove: Open connection)",
               flush=True)
 
@@ -255,14 +258,15 @@ def write_configs(a, log_dir: Path, scn, pacing: str, ports: InstancePorts, para
     to_peer = [proxy_port(ports.peer_port(v)) if link else ports.peer_port(v) for v in ids]
     (log_dir / f"vessel-{scn.leader_id}.toml").write_text(vessel_toml(
         scn.leader_id, "virtual-leader", gcs + ports.tcp_endpoints(scn.leader_id) + [f"udpout:127.0.0.1:{p}" for p in to_peer],
-        ports.zenoh_port, pacing, log_dir, origin, {}, scale, param_dir))
+        ports.zenoh_port, pacing, log_dir, origin, {}, scale, param_dir, ports.zenoh_namespace))
     onboard = {**controller_params(scn), **(leader_link_params(link) if link else {})}
     for f in scn.followers:
         (log_dir / f"vessel-{f.vessel_id}.toml").write_text(vessel_toml(
             f.vessel_id, "follower",
             gcs + ports.tcp_endpoints(f.vessel_id) + [f"udpin:127.0.0.1:{ports.peer_port(f.vessel_id)}"],
             ports.zenoh_port, pacing, log_dir, origin, {"FOLL_SYSID": scn.leader_id, "FORM_DIST_M": f.geometry.dist_m,
-                                      "FORM_ANG_DEG": math.degrees(f.geometry.angle_rad), **onboard}, scale, param_dir))
+                                      "FORM_ANG_DEG": math.degrees(f.geometry.angle_rad), **onboard}, scale, param_dir,
+            ports.zenoh_namespace))
     return ids
 
 
@@ -272,6 +276,8 @@ def run_swarm(a, sw: Swarm, log_dir: Path, scn, ids: list[int], pacing: str, sto
     plant_argv = [_cmd("usv-plant"), "--scenario", str(log_dir / "scenario.toml"), "--zenoh",
                   f"tcp/127.0.0.1:{ports.zenoh_port}", "--pacing", pacing, "--speedup", str(a.speedup), "--mcap",
                   str(log_dir / "plant.mcap"), "--wait-autopilots", str(len(ids)), "--wait-relays", "--wait-timeout", "60"]
+    if ports.zenoh_namespace:
+        plant_argv += ["--zenoh-namespace", ports.zenoh_namespace]
     if a.duration:
         plant_argv += ["--duration", str(a.duration)]
     try:

@@ -45,13 +45,15 @@ class InstancePorts:
     zenoh_port: int
     peer_base_port: int  # follower <sysid> listens on peer_base_port + sysid
     tcp_first_port: int = TCP_PORT  # sysid 1's TCP server; sysid s on tcp_first_port + s - 1
+    zenoh_namespace: str | None = None  # instance N > 0: usv-i<N>, a prefix on every zenoh key
 
     @classmethod
     def of(cls, instance: int, gcs_base: int, zenoh_base: int, peer_base: int, tcp_base: int = TCP_PORT) -> InstancePorts:
         if not 0 <= instance <= MAX_INSTANCE:
             raise UserMistake(f"-I/--instance must be 0 ... {MAX_INSTANCE}, not {instance}")
         return cls(gcs_base + GCS_STEP * instance, zenoh_base + ZENOH_STEP * instance,
-                   peer_base + PEER_STEP * instance, tcp_base + TCP_STEP * instance)
+                   peer_base + PEER_STEP * instance, tcp_base + TCP_STEP * instance,
+                   f"usv-i{instance}" if instance else None)
 
     def peer_port(self, sysid: int) -> int:
         return self.peer_base_port + sysid

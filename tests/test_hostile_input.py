@@ -254,6 +254,8 @@ VEHICLE_TABLE = '[vehicle]\nsysid = 2\nrole = "follower"\n'
     (GOOD_VESSEL.replace("udpout:127.0.0.1:14550", "udpout:127.0.0.1:99999"), "'udpout:127.0.0.1:99999'"),
     (GOOD_VESSEL.replace("udpin:127.0.0.1:14602", "udpin:127.0.0.1:abc"), "'udpin:127.0.0.1:abc'"),
     (GOOD_VESSEL.replace("tcp/127.0.0.1:7447", "tcp/127.0.0.1:70000"), "zenoh.endpoint"),
+    (GOOD_VESSEL.replace('endpoint = "tcp/127.0.0.1:7447"', 'endpoint = "tcp/127.0.0.1:7447"\nnamespace = "a/b"'),
+     "zenoh.namespace"),
     (GOOD_VESSEL.replace("[zenoh]", 'signing_key_file = "no-such.key"\n[zenoh]'), "mavlink.signing_key_file"),
     (GOOD_VESSEL.encode() + b"# caf\xe9 in Latin-1\n", "not UTF-8"),
 ])

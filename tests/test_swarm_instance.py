@@ -40,6 +40,7 @@ def test_vessel_files_carry_the_instance_ports_outputs_home_and_param_dir(tmp_pa
         eps = c["mavlink"]["endpoints"]
         assert eps[:3] == ["udpout:127.0.0.1:30020", "udpout:127.0.0.1:14551", "udpout:10.0.0.5:14552"], eps
         assert c["zenoh"]["endpoint"] == f"tcp/127.0.0.1:{ports.zenoh_port}"
+        assert c["zenoh"]["namespace"] == ports.zenoh_namespace == "usv-i2", "the instance's own key prefix"
         assert c["paths"]["param_file"] == str(tmp_path / "instance-2" / f"params-{vid}.json")
         assert (c["geodesy"]["origin_lat_deg"], c["geodesy"]["origin_lon_deg"]) == (-35.3632, 149.1652)
     assert cfg[2]["mavlink"]["endpoints"][3:] == ["tcpin:127.0.0.1:5781", "udpin:127.0.0.1:31202"]
@@ -106,3 +107,40 @@ def test_a_taken_tcp_port_is_port_busy_naming_the_vessel():
         ports = InstancePorts.of(0, 14550, 7447, 15600, tcp_base=port - 1)  # sysid 2 on the taken port
         with pytest.raises(PortBusy, match=f"vessel 2's MAVLink TCP port {port} is in use"):
             ports.check_tcp_free([2])
+
+
+def test_instance_namespaces_hide_one_swarms_keys_from_another_even_when_sessions_meet():
+    """usv-swarm -I N puts every process of instance N in zenoh namespace usv-i<N>: a session of
+    another instance connected to the same router/peer sees none of its keys (and without a
+    namespace one sees them only under the prefix)."""
+    import time
+
+    from autopilot.zenoh_link import open_session
+    from gcs_tools.swarm_instance import InstancePorts
+    from plantproc import free_port
+
+    ns1, ns2 = (InstancePorts.of(i, 14550, 7447, 15600).zenoh_namespace for i in (1, 2))
+    assert InstancePorts.of(0, 14550, 7447, 15600).zenoh_namespace is None, "instance 0: the plain keys"
+    port = free_port()
+    hub = open_session([f"tcp/127.0.0.1:{port}"], None, ns1)
+    other = open_session(["tcp/127.0.0.1:0"], [f"tcp/127.0.0.1:{port}"], ns2)
+    plain = open_session(["tcp/127.0.0.1:0"], [f"tcp/127.0.0.1:{port}"])
+    same = open_session(["tcp/127.0.0.1:0"], [f"tcp/127.0.0.1:{port}"], ns1)
+    seen = {"other": [], "plain": [], "same": []}
+    subs = [other.declare_subscriber("**", lambda s: seen["other"].append(str(s.key_expr))),
+            plain.declare_subscriber("**", lambda s: seen["plain"].append(str(s.key_expr))),
+            same.declare_subscriber("usv/*/state", lambda s: seen["same"].append(str(s.key_expr)))]
+    try:
+        time.sleep(0.5)
+        for _ in range(5):
+            hub.put("usv/2/state", b"x")
+            time.sleep(0.05)
+        time.sleep(0.5)
+    finally:
+        for x in subs:
+            x.undeclare()
+        for sess in (hub, other, plain, same):
+            sess.close()
+    assert seen["same"] == ["usv/2/state"] * 5
+    assert seen["other"] == [], "another instance sees nothing"
+    assert set(seen["plain"]) == {f"{ns1}/usv/2/state"}

@@ -66,7 +66,7 @@ class PlantProcess:
         self.stop = threading.Event()
         self.inbox: deque[tuple[str, bytes]] = deque()
         self.wake = threading.Event()
-        self.session = open_session([args.zenoh], args.connect)
+        self.session = open_session([args.zenoh], args.connect, args.zenoh_namespace)
         self.tokens = [self.session.liveliness().declare_token(f"usv/{vid}/alive/plant")
                        for vid in self.core.kinematic_ids + self.core.ids]
         self.state_pubs = {vid: self.session.declare_publisher(f"usv/{vid}/state",
@@ -282,6 +282,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--zenoh", default=DEFAULT_ENDPOINT, help=f"endpoint to listen on (default {DEFAULT_ENDPOINT})")
     ap.add_argument("--connect", action="append", default=[], help="zenoh endpoint to connect to (repeatable)")
+    ap.add_argument("--zenoh-namespace", default=None, metavar="NS",
+                    help="zenoh namespace: a prefix on every key (usv-swarm -I N: usv-i<N>)")
     ap.add_argument("--pacing", choices=("realtime", "lockstep"), default="realtime")
     ap.add_argument("--speedup", type=positive_float, default=1.0, help="realtime: sim seconds per wall second")
     ap.add_argument("--duration", type=positive_float, default=None, help="sim seconds to run (default: until SIGINT)")
