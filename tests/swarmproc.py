@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from conftest import cli
-from plantproc import _wait_line, free_port
+from plantproc import _wait_line, free_port, stop
 
 
 def write_vessel_config(path: Path, sysid: int, role: str, endpoints: list[str], zenoh_port: int, pacing: str,
@@ -45,6 +45,20 @@ def start_autopilot(config: Path) -> subprocess.Popen:
                          stderr=subprocess.PIPE, text=True)
     _wait_line(p, "ready", 30)
     return p
+
+
+def start_autopilots(configs) -> list[subprocess.Popen]:
+    """start_autopilot for each file; if one fails to start, the ones already started are stopped
+    (a failed start must not leave processes behind)."""
+    started: list[subprocess.Popen] = []
+    try:
+        for c in configs:
+            started.append(start_autopilot(c))
+    except BaseException:
+        for p in started:
+            stop(p)
+        raise
+    return started
 
 
 def line_formation(tmp_path: Path, pacing: str = "lockstep", rate_hz: float = 50.0):

@@ -18,14 +18,14 @@ from plantproc import _wait_line, free_port, start_plant, stop
 from sitl_plant.metrics import run_metrics
 from sitl_plant.scenario import resolve
 from sitl_plant.study.simulator import simulate
-from swarmproc import follower_log_metrics, line_formation, start_autopilot, write_vessel_config
+from swarmproc import follower_log_metrics, line_formation, start_autopilot, start_autopilots, write_vessel_config
 
 
 def test_lockstep_formation_matches_in_process_simulator(tmp_path):
     zport, cfgs, logs = line_formation(tmp_path)
     plant = start_plant(zport, "--scenario", "paper-line", "--pacing", "lockstep", "--duration", "80",
                         "--mcap", str(logs / "plant.mcap"), "--wait-autopilots", "2", ready=False)
-    aps = [start_autopilot(cfgs[v]) for v in (1, 2, 3)]
+    aps = start_autopilots(cfgs[v] for v in (1, 2, 3))
     try:
         _, err = plant.communicate(timeout=180)
     finally:

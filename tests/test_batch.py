@@ -11,7 +11,7 @@ import pytest
 
 from autopilot.control import batch_math as bm
 from sitl_plant.scenario import resolve
-from sitl_plant.study.batch_sim import fallback_reason, simulate_batch
+from sitl_plant.study.batch_sim import simulate_batch
 from sitl_plant.study.plan import _random_pose
 from sitl_plant.study.simulator import simulate
 

@@ -13,7 +13,7 @@ from autopilot.msgs import ActuatorCommand, VesselState
 from plantproc import start_plant, stop
 from sitl_plant.scenario import resolve
 from sitl_plant.study.simulator import simulate
-from swarmproc import line_formation, start_autopilot
+from swarmproc import line_formation, start_autopilots
 
 DURATION_S = 30.0
 IMPAIRED = ["impairments.own_state.enabled=true", "impairments.thrusters.enabled=true",
@@ -52,7 +52,7 @@ def test_impaired_lockstep_run_matches_the_simulator_and_logs_its_impairments(tm
     plant = start_plant(zport, "--scenario", "paper-line", "--pacing", "lockstep", "--duration", str(DURATION_S),
                         "--mcap", str(logs / "plant.mcap"), "--wait-autopilots", "2",
                         *[a for s in IMPAIRED for a in ("--set", s)], ready=False)
-    aps = [start_autopilot(cfgs[v]) for v in (1, 2, 3)]
+    aps = start_autopilots(cfgs[v] for v in (1, 2, 3))
     try:
         _, err = plant.communicate(timeout=240)
     finally:
