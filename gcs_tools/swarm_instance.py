@@ -91,6 +91,10 @@ def _check_bind(kind: int, port: int, what: str) -> None:
     if not 0 < port < 65536:
         raise UserMistake(f"{what} port {port} is out of range")
     with socket.socket(socket.AF_INET, kind) as s:
+        if kind == socket.SOCK_STREAM:
+            # as zenoh's and pymavlink's listeners do: the TIME_WAIT connections a swarm that just
+            # ended leaves on its ports are no obstacle (a live listener still is)
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
             s.bind(("127.0.0.1", port))
         except OSError as exc:

@@ -144,3 +144,26 @@ def test_instance_namespaces_hide_one_swarms_keys_from_another_even_when_session
     assert seen["same"] == ["usv/2/state"] * 5
     assert seen["other"] == [], "another instance sees nothing"
     assert set(seen["plain"]) == {f"{ns1}/usv/2/state"}
+
+
+def test_a_port_left_in_time_wait_by_the_last_run_is_free_and_a_listener_is_not():
+    """Running the main command twice in a row: the first swarm's zenoh port has TIME_WAIT
+    connections for a minute; that is not "in use" (zenoh itself listens with SO_REUSEADDR)."""
+    import socket
+
+    from autopilot.console_script import PortBusy
+    from gcs_tools.swarm_instance import _check_bind
+
+    srv = socket.socket()
+    srv.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    srv.bind(("127.0.0.1", 0))
+    srv.listen()
+    port = srv.getsockname()[1]
+    cli = socket.create_connection(("127.0.0.1", port))
+    conn, _ = srv.accept()
+    with pytest.raises(PortBusy, match=str(port)):
+        _check_bind(socket.SOCK_STREAM, port, "zenoh (TCP)")
+    conn.close()  # the server side closes first: its end of the connection goes to TIME_WAIT
+    cli.close()
+    srv.close()
+    _check_bind(socket.SOCK_STREAM, port, "zenoh (TCP)")
