@@ -39,7 +39,7 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.mavlink_frame import pack
-from autopilot.signing_store import NEW_STREAM_WINDOW, SigningStore
+from autopilot.signing_store import SigningStore
 from autopilot.udp_guard import UdpinGuard, UdpinPolicy
 
 log = logging.getLogger("usv-autopilot")
@@ -57,8 +57,8 @@ def check_signature_first(mav_obj, msgbuf: bytearray, src_system: int, src_compo
     wrong-key frame with a far-future timestamp blocked every later good frame of that stream) and
     logs every bad frame at INFO. Here the signature comes first; only an authentic frame moves
     its (link id, system, component) stream's timestamp, in the vessel's one ``SigningStore``
-    (signing_store.py: shared by every endpoint, persisted) — or, without one, in pymavlink's
-    per-connection fields; a replay (timestamp not newer) and a new stream more than a minute
+    (signing_store.py: shared by every endpoint, persisted; a memory-only one for a parser set up
+    without it); a replay (timestamp not newer) and a new stream more than a minute
     behind are refused; nothing is logged (pymavlink counts them)."""
     signing = mav_obj.signing
     h = hashlib.new("sha256")
@@ -70,14 +70,9 @@ def check_signature_first(mav_obj, msgbuf: bytearray, src_system: int, src_compo
     timestamp = tlow + (thigh << 32)  # 10 us units since 2015
     stream = (msgbuf[-13], src_system, src_component)
     store = getattr(mav_obj, "signing_store", None)
-    if store is not None:
-        return store.accept(stream, timestamp)
-    last = signing.stream_timestamps.get(stream)
-    if (last is not None and timestamp <= last) or (last is None and timestamp + NEW_STREAM_WINDOW < signing.timestamp):
-        return False
-    signing.stream_timestamps[stream] = timestamp
-    signing.timestamp = max(signing.timestamp, timestamp)
-    return True
+    if store is None:  # a parser without the vessel's store: a memory-only one from its own clock
+        store = mav_obj.signing_store = SigningStore(None, now=signing.timestamp)
+    return store.accept(stream, timestamp)
 
 
 def load_signing_key(path) -> bytes:

@@ -33,16 +33,16 @@ def payload_encoding(message: str):
     per-message cost) and checked by every reader before it decodes, so a message of another type
     on a key (an ActuatorCommand on usv/<id>/state parses as a VesselState: protobuf is lenient)
     is rejected as wrong_type, never taken for what the key promises."""
-    import zenoh
-
     from autopilot.msgs import SCHEMA_VERSION
 
-    return zenoh.Encoding.APPLICATION_PROTOBUF.with_schema(f"usv.v{SCHEMA_VERSION}.{message}")
+    return viz_encoding(f"usv.v{SCHEMA_VERSION}.{message}")
 
 
 @functools.cache
+@functools.cache
 def viz_encoding(schema: str):
-    """The viewer channels' typed envelope: application/protobuf;<schema> (foxglove.LocationFix ...)."""
+    """The typed envelope application/protobuf;<schema>: the viewer channels' (foxglove.LocationFix
+    ...) and, through payload_encoding, every usv payload's."""
     import zenoh
 
     return zenoh.Encoding.APPLICATION_PROTOBUF.with_schema(schema)

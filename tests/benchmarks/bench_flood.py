@@ -67,7 +67,8 @@ def run_level(rate: float, followers: int, seconds: float, instance: int, pool: 
             th.start()
         out, err = sw.communicate(timeout=seconds * 3 + 120)
         stop.set()
-        th.join(timeout=5) if rate > 0 else None
+        if rate > 0:
+            th.join(timeout=5)
         wall = time.monotonic() - t0
         m = json.loads((log / "metrics.json").read_text())
     if sw.returncode != 0:
