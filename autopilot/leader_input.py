@@ -28,6 +28,8 @@ import time
 from collections import Counter
 from typing import Callable
 
+from pymavlink.dialects.v20 import common as mav
+
 from autopilot.control import VesselState
 from autopilot.geodesy import GeoOrigin
 from autopilot.leader_gate import GateLimits, LeaderGate
@@ -36,6 +38,7 @@ from autopilot.param_store import ParamStore
 
 log = logging.getLogger("usv-autopilot")
 LEADER_MESSAGES = ("GLOBAL_POSITION_INT", "ATTITUDE", "SYSTEM_TIME")  # SYSTEM_TIME: the lockstep watermark
+LEADER_MSG_IDS = frozenset(getattr(mav, f"MAVLINK_MSG_ID_{name}") for name in LEADER_MESSAGES)
 LOCKSTEP_WAIT_S = 2.0  # wall: longest wait for the leader's watermark of the previous tick
 GATE_PARAMS = ("FOLL_JUMP_M", "FOLL_SPD_MAX_MS", "FOLL_ACC_MAX_MSS", "FS_LEAD_TMO_S")
 

@@ -12,7 +12,11 @@ Counts: ``counters`` (shared with the vehicle, reported in SYS_STATUS): rejected
 
 A ``udpin`` endpoint is guarded (udp_guard.py): it replies only to a bounded, expiring set of
 sources that sent a frame that decoded, and drops datagrams beyond a per-source rate before
-parsing them (rate_limited, udpin_evicted).
+parsing them (rate_limited, udpin_evicted). Given a ``ScreenRule`` (what the vessel reads, from
+whom), every UDP endpoint also drops, before parsing, datagrams that are not whole frames or hold
+none it wants: in the kernel where it can (socket_filter.py; kernel_dropped, read at close) and in
+Python (frame_screen.py: screened_malformed, ignored_frames). ``set_screen_rule`` replaces the
+rule (the leader changed).
 
 Endpoints are pymavlink's (udpin:, udpout:, tcp:, ...), except ``tcpin:HOST:PORT``, a TCP server
 (``TcpServer``: one client at a time, as ArduPilot SITL's 5760; the next may connect as soon as the
@@ -40,7 +44,9 @@ from pymavlink.dialects.v20 import common as mav
 
 from autopilot.mavlink_frame import pack
 from autopilot.signing_store import SigningStore
-from autopilot.udp_guard import UdpinGuard, UdpinPolicy
+from autopilot.frame_screen import FrameScreen, ScreenRule
+from autopilot.socket_filter import attach, kernel_drops
+from autopilot.udp_guard import UdpinGuard, UdpinPolicy, screen_udp
 
 log = logging.getLogger("usv-autopilot")
 
@@ -114,7 +120,7 @@ class TcpServer(mavutil.mavtcpin):
 class MavlinkLink:
     def __init__(self, sysid: int, endpoints: list[str], counters: Counter,
                  signing_key_file: str | Path | None = None, signing_state_file: Path | None = None,
-                 udpin_policy: UdpinPolicy = UdpinPolicy()) -> None:
+                 udpin_policy: UdpinPolicy = UdpinPolicy(), screen_rule: ScreenRule | None = None) -> None:
         self.sysid = sysid
         self.endpoints = list(endpoints)
         self.counters = counters
@@ -123,8 +129,14 @@ class MavlinkLink:
                       if ep.startswith("tcpin:") else
                       mavutil.mavlink_connection(ep, source_system=sysid, source_component=1, dialect="common")
                       for ep in endpoints]
-        self.guards = [UdpinGuard(c, counters, udpin_policy) for c in self.conns
-                       if isinstance(c, mavutil.mavudp) and c.udp_server]
+        self.screen = FrameScreen(screen_rule, counters) if screen_rule is not None else None
+        self._udp = [c for c in self.conns if isinstance(c, mavutil.mavudp)]
+        self.guards = [UdpinGuard(c, counters, udpin_policy, screen=self.screen) for c in self._udp if c.udp_server]
+        if self.screen is not None:
+            for c in self._udp:
+                if not c.udp_server:
+                    screen_udp(c, self.screen)
+            self.set_screen_rule(screen_rule)
         self._send_lock = threading.Lock()
         self._stop = threading.Event()
         self._readers: list[threading.Thread] = []
@@ -143,6 +155,13 @@ class MavlinkLink:
         self._readers = [threading.Thread(target=self._reader, args=(c, on_message), daemon=True) for c in self.conns]
         for r in self._readers:
             r.start()
+
+    def set_screen_rule(self, rule: ScreenRule) -> None:
+        """What the vessel reads, from whom: in Python at once, in the kernel on every UDP socket."""
+        if self.screen is None:
+            raise ValueError("this link was made without a screen rule")
+        self.screen.rule = rule
+        self.kernel_screened = all([attach(c.port, rule) for c in self._udp])
 
     def _reader(self, conn, on_message) -> None:
         while not self._stop.is_set():
@@ -205,6 +224,7 @@ class MavlinkLink:
         for r in self._readers:
             if r.is_alive():
                 r.join(timeout=1.0)
+        self.counters["kernel_dropped"] = sum(kernel_drops(c.port) for c in self._udp)
         for c in self.conns:
             c.close()
         if self.signing_store is not None:

@@ -50,6 +50,9 @@ MISSION_MESSAGES = ("MISSION_REQUEST_LIST", "MISSION_COUNT", "MISSION_ITEM", "MI
                     "MISSION_REQUEST_INT", "MISSION_ACK", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT")
 TARGETED = ("PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET", "COMMAND_LONG", "COMMAND_INT", "SET_MODE",
             "FILE_TRANSFER_PROTOCOL", *MISSION_MESSAGES)
+# What the vehicle reads from any sender: the requests above and a ground station's HEARTBEAT (the
+# udpin reply set is made of the sources heard). The link drops the rest unparsed (frame_screen.py).
+VEHICLE_MSG_IDS = frozenset(getattr(mav, f"MAVLINK_MSG_ID_{name}") for name in ("HEARTBEAT", *TARGETED))
 
 
 class MavlinkVehicle:

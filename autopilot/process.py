@@ -46,9 +46,10 @@ from autopilot.control import FormationController
 from autopilot.control.geometry import slot_position
 from autopilot.control.params import PARAMS_BY_NAME
 from autopilot.geodesy import GeoOrigin
-from autopilot.leader_input import LeaderInput
+from autopilot.frame_screen import ScreenRule
+from autopilot.leader_input import LEADER_MSG_IDS, LeaderInput
 from autopilot.mavlink_link import MavlinkLink
-from autopilot.mavlink_vehicle import MavlinkVehicle
+from autopilot.mavlink_vehicle import VEHICLE_MSG_IDS, MavlinkVehicle
 from autopilot.msgs import ActuatorCommand, CommandMode, ControllerStatus
 from autopilot.msgs import VesselState as VesselStateMsg
 from autopilot.navigation import Navigator
@@ -104,6 +105,11 @@ class TickLog:
         self.viewer.record(stamp, wall, own_msg, point)
 
 
+def screen_rule(sysid: int, store: ParamStore, role) -> ScreenRule:
+    """What a vessel reads over MAVLink, and from whom; its link drops the rest unparsed."""
+    return ScreenRule(sysid, VEHICLE_MSG_IDS, LEADER_MSG_IDS, int(store.get("FOLL_SYSID")) if role.tracks_leader else None)
+
+
 class AutopilotProcess:
     def __init__(self, cfg: AutopilotConfig) -> None:
         self.cfg = cfg
@@ -116,7 +122,8 @@ class AutopilotProcess:
         self.nav = Navigator.from_params(self.store.controller_params())  # None: NAV_ENABLE = 0
         self.counters: Counter = Counter()
         self.rec = open_recorder(cfg, self.store)  # first: a bad log dir fails before any socket or zenoh session
-        self.link = MavlinkLink(cfg.sysid, cfg.endpoints, self.counters, cfg.signing_key_file, cfg.signing_state_file)
+        self.link = MavlinkLink(cfg.sysid, cfg.endpoints, self.counters, cfg.signing_key_file, cfg.signing_state_file,
+                                screen_rule=ScreenRule(cfg.sysid, VEHICLE_MSG_IDS))  # + the leader, below
         self.viewer = ViewerFeed(cfg.sysid, self.store.get("CP_OFFSET_M"), self.rec.write)  # + zenoh, below
         self.vehicle = MavlinkVehicle(cfg.sysid, self.store, self.viewer.tap(self.link.send),
                                       on_param_change=self._on_param_change, counters=self.counters)
@@ -125,6 +132,7 @@ class AutopilotProcess:
         self.leader_input = LeaderInput(self.store, origin, self.lockstep, self._clock, self.counters)
         self.role = make_role(cfg.role, self.store, self.vehicle, self.leader_input, cfg.waypoints,
                               make_mission(cfg, self.vehicle, self.store, self.counters, origin))
+        self.link.set_screen_rule(screen_rule(cfg.sysid, self.store, self.role))
         self.ready = Readiness(cfg, self.store, self.vehicle, self.role, self.own_input, self.leader_input,
                                self._clock, self._now)
         self.rec.on_fail = self.ready.recording_failed
@@ -159,6 +167,8 @@ class AutopilotProcess:
             self.ctrl = self.ctrl.with_params(self.store.controller_params())
             self.nav = Navigator.carry(self.nav, self.store.controller_params())
         self.leader_input.on_param_change(name)
+        if name == "FOLL_SYSID":
+            self.link.set_screen_rule(screen_rule(self.cfg.sysid, self.store, self.role))
         if name == "CP_OFFSET_M":
             self.viewer.viz.set_cp_offset(self.store.get(name))
         self.ready.on_param_change(name)

@@ -12,6 +12,12 @@ parses everything it receives. ``UdpinGuard`` takes over the endpoint's receive 
   rate limit  a token bucket per source address: ``rate_hz`` datagrams/s sustained, ``burst``
               at once; datagrams beyond it are dropped before they are parsed (counted in
               rate_limited), so one flooding source costs one recvfrom per datagram, not a parse.
+  screen      with a ``FrameScreen`` (frame_screen.py), a datagram that is not whole frames or
+              holds none this vessel reads is dropped before the parser too; ``screen_udp``
+              puts the same screen on a ``udpout`` endpoint (which has no reply set to guard).
+
+A guarded ``recv`` reads on past dropped datagrams and waits (poll) for the next, so a flood
+costs recvfrom + a header look per datagram, not a turn of pymavlink's receive loop.
 
 Attribution: a decoded frame is credited to the source of the datagram just read. MAVLink over
 UDP carries whole frames per datagram, so this is exact unless one datagram carries several
@@ -22,6 +28,7 @@ is credited; it still counts against the same bounded, expiring set).
 from __future__ import annotations
 
 import errno
+import select
 import socket
 import time
 from collections import Counter, OrderedDict
@@ -30,7 +37,11 @@ from typing import Callable
 
 from pymavlink.dialects.v20.common import mavlink_map
 
+from autopilot.frame_screen import FrameScreen
+
 UDP_MAX_DATAGRAM = 65535
+READS_PER_CALL = 256  # udpout: dropped datagrams read past in one recv before it returns
+WAIT_S = 0.05  # udpin: longest wait in one recv for a datagram worth parsing (the reader checks stop between)
 
 
 @dataclass(frozen=True)
@@ -53,31 +64,45 @@ def _checked(m) -> bool:
 
 class UdpinGuard:
     def __init__(self, conn, counters: Counter, policy: UdpinPolicy = UdpinPolicy(),
-                 clock: Callable[[], float] = time.monotonic) -> None:
+                 clock: Callable[[], float] = time.monotonic, screen: FrameScreen | None = None) -> None:
         self.conn = conn
         self.counters = counters
         self.policy = policy
         self.clock = clock
+        self.screen = screen
         self.clients: OrderedDict[tuple, float] = OrderedDict()  # address -> wall time last heard
         self._buckets: dict[tuple, list[float]] = {}  # address -> [tokens, time]
         self._src: tuple | None = None
+        self._poll = select.poll()
+        self._poll.register(conn.port, select.POLLIN)
         conn.recv = self.recv
         conn.recv_msg = self.recv_msg
         conn.write = self.write
 
     # --- receive -------------------------------------------------------------------------
     def recv(self, n=None) -> bytes | str:
-        try:
-            data, addr = self.conn.port.recvfrom(UDP_MAX_DATAGRAM)
-        except OSError as exc:
-            if exc.errno in (errno.EAGAIN, errno.EWOULDBLOCK, errno.ECONNREFUSED):
-                return ""
-            raise
-        if not self._admit(addr):
-            self.counters["rate_limited"] += 1
-            return ""
-        self._src = addr
-        return data
+        """The next datagram worth parsing. Reads on past the ones dropped, and when the socket is
+        empty waits for more (poll, at most ``WAIT_S``) rather than returning: pymavlink's receive
+        loop then turns once per frame parsed, not once per datagram dropped."""
+        deadline = None
+        while True:
+            try:
+                data, addr = self.conn.port.recvfrom(UDP_MAX_DATAGRAM)
+            except OSError as exc:
+                if exc.errno not in (errno.EAGAIN, errno.EWOULDBLOCK, errno.ECONNREFUSED):
+                    raise
+                now = time.monotonic()
+                deadline = now + WAIT_S if deadline is None else deadline
+                if now >= deadline or not self._poll.poll(1e3 * (deadline - now)):
+                    return ""
+                continue
+            if not self._admit(addr):
+                self.counters["rate_limited"] += 1
+                continue
+            if self.screen is not None and not self.screen.admit(data):
+                continue
+            self._src = addr
+            return data
 
     def _admit(self, addr: tuple) -> bool:
         now = self.clock()
@@ -125,3 +150,18 @@ class UdpinGuard:
                 self.conn.port.sendto(buf, addr)
             except socket.error:
                 pass
+
+
+def screen_udp(conn, screen: FrameScreen) -> None:
+    """The screen on a pymavlink UDP endpoint that is not a server (udpout): its receive reads on
+    past the datagrams the screen drops."""
+    inner = conn.recv
+
+    def recv(n=None):
+        for _ in range(READS_PER_CALL):
+            data = inner(n)
+            if not data or screen.admit(data):
+                return data
+        return ""
+
+    conn.recv = recv

@@ -94,7 +94,9 @@ def test_a_signed_follower_under_100k_fuzzed_frames_stays_safe_and_returns_to_it
     err = max(abs(s.dist_m - SLOT_M) for s in last)
     assert err < BACK_IN_SLOT_M and not any(s.failsafe for s in last), f"back in the slot: |e| {err:.3f} m"
     counters = {k: int(v) for k, v in lg.metadata["counters"].items()}
-    assert counters.get("rejected_input", 0) > 0.05 * FRAMES, counters  # bad CRCs, truncations, noise
+    screened = sum(counters.get(k, 0) for k in ("kernel_dropped", "ignored_frames", "screened_malformed"))
+    assert screened > 0.5 * FRAMES, counters  # noise, truncations and what no one on board reads: never parsed
+    assert counters.get("rejected_input", 0) > 0.005 * FRAMES, counters  # bad CRCs of frames it reads
     assert counters.get("unsigned_refused", 0) > 100, counters  # unsigned PARAM_SET / COMMAND_* / SET_MODE ...
     assert counters.get("dropped_wrong_target", 0) > 100, counters
     print(f"{sent} frames in {(fuzz_end - fuzz_start) * 1e-9:.1f} s; counters {counters}")
