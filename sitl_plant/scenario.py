@@ -242,7 +242,7 @@ def build(doc: dict) -> Scenario:
     if model not in ("paper", "none"):
         raise ScenarioError(f"disturbance.model: {model!r} is not one of paper, none")
     geometry = _vessel_geometry(doc["vessel"])
-    env = _environment(doc)
+    env = _environment(doc, step)
     path = _leader_path(lead, path_kind)
     followers = _followers(doc.get("followers"), int(lead["id"]))
     params = _controller(doc.get("controller"))
@@ -293,7 +293,7 @@ def _vessel_geometry(v: dict) -> VesselGeometry:
                           float(v["lateral_area_m2"]), float(v["draft_m"]))
 
 
-def _environment(doc: dict) -> dict:
+def _environment(doc: dict, step_s: float) -> dict:
     env = doc.get("environment")
     if not isinstance(env, dict):
         raise ScenarioError("scenario: missing section [environment] (tables waves, wind, current)")
@@ -311,6 +311,12 @@ def _environment(doc: dict) -> dict:
         validate_environment({"paper": {"amplitude_n": float(doc["disturbance"]["amplitude_n"])}, **env})
     except ValueError as exc:
         raise ScenarioError(f"environment.{exc}") from None
+    for sec in ("waves", "wind"):  # knots on physics-step boundaries (physics/environment/sampling.py)
+        rate = float(env[sec]["load_rate_hz"])
+        n = (1.0 / rate) / step_s if rate > 0 else 1.0
+        if abs(n - round(n)) > 1e-6 or round(n) < 1:
+            raise ScenarioError(f"environment.{sec}.load_rate_hz: 1/{rate:g} s must be a whole multiple of "
+                                f"physics.step_s = {step_s:g} s (or 0: every call)")
     return env
 
 

@@ -426,8 +426,9 @@ def test_paper_model_reproduces_paper_disturbance_exactly():
             assert np.array_equal(loads(t, x), ref(t, x))
 
 
-ALL_ON = {"paper": {}, "waves": {"hs_m": 2.0, "tp_s": 8.0, "direction_deg": 200.0, "seed": 1},
-          "wind": {"speed_ms": 12.0, "direction_deg": 30.0, "gust_std_ms": 1.5, "seed": 2},
+# every call evaluated (load_rate_hz = 0): these tests hand one loads object unrelated states
+ALL_ON = {"paper": {}, "waves": {"hs_m": 2.0, "tp_s": 8.0, "direction_deg": 200.0, "seed": 1, "load_rate_hz": 0.0},
+          "wind": {"speed_ms": 12.0, "direction_deg": 30.0, "gust_std_ms": 1.5, "seed": 2, "load_rate_hz": 0.0},
           "current": {"speed_ms": 0.5, "direction_deg": 90.0, "relative_coriolis": True}}
 
 

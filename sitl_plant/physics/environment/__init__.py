@@ -8,6 +8,13 @@ Config: optional sections ``paper``, ``waves``, ``wind``, ``current``. A section
 has ``enabled = false``, is off; a present section is on unless ``enabled = false``. Keys are
 validated even in a disabled section. Directions in degrees, clockwise from north:
 waves and current TOWARD which they travel/flow, wind FROM which it blows.
+
+``waves.load_rate_hz`` and ``wind.load_rate_hz``: the rate at which those loads are evaluated
+(sampling.py: knots, linear in time between them); 0 evaluates them at every call (every RK4
+stage). The default, 10 Hz, keeps the interpolation error of the loads near 0.1 % rms for the
+sea states the schema allows with Tp >= 4 s (sampling.interpolation_rms; tests/test_environment.py)
+at a tenth of the every-step cost at the 100 Hz physics rate. A scenario must also make 1 / rate
+a whole number of physics steps (sitl_plant/scenario.py), so the knots fall on step boundaries.
 """
 
 from __future__ import annotations
@@ -22,11 +29,16 @@ from sitl_plant.physics.hull import HullParams
 
 from .current import Current
 from .paper import NoLoads, PaperDisturbance
+from .sampling import SampledLoads
 from .waves import IrregularWaves, jonswap_spectrum
 from .wind import Wind
 
 __all__ = ["VesselGeometry", "build_loads", "SumLoads", "SCHEMA", "PaperDisturbance", "NoLoads",
-           "IrregularWaves", "jonswap_spectrum", "Wind", "Current"]
+           "IrregularWaves", "jonswap_spectrum", "Wind", "Current", "SampledLoads", "DEFAULT_LOAD_RATE_HZ"]
+
+# waves.load_rate_hz, wind.load_rate_hz default (module docstring; README "Plant at scale")
+DEFAULT_LOAD_RATE_HZ = 10.0
+_LOAD_RATE_DOC = "rate the loads are evaluated at, linear in time between (sampling.py); 0 = every call"
 
 
 @dataclass(frozen=True)
@@ -81,6 +93,7 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "n_frequencies": Field("int", 60, 1, 2000),
         "n_directions": Field("int", 7, 1, 180, doc="1 = long-crested"),
         "seed": Field("int", 0, 0),
+        "load_rate_hz": Field("float", DEFAULT_LOAD_RATE_HZ, 0.0, 1000.0, unit="Hz", doc=_LOAD_RATE_DOC),
     },
     "wind": {
         "enabled": Field("bool", True),
@@ -91,6 +104,7 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "cx": Field("float", 0.7, 0.0, 2.0, doc="surge coefficient"),
         "cy": Field("float", 0.8, 0.0, 2.0, doc="sway coefficient"),
         "cn": Field("float", 0.1, 0.0, 0.5, doc="yaw coefficient"),
+        "load_rate_hz": Field("float", DEFAULT_LOAD_RATE_HZ, 0.0, 1000.0, unit="Hz", doc=_LOAD_RATE_DOC),
     },
     "current": {
         "enabled": Field("bool", True),
@@ -189,10 +203,19 @@ def build_loads(cfg: dict, hull: HullParams, geometry: VesselGeometry, n_vessels
     if c["paper"] is not None:
         models.append(PaperDisturbance(amplitude=c["paper"]["amplitude_n"]))
     if c["waves"] is not None:
-        models.append(IrregularWaves(**c["waves"], length_m=g.length_m, beam_m=g.beam_m, draft_m=g.draft_m))
+        w = dict(c["waves"])
+        rate = w.pop("load_rate_hz")
+        models.append(_at_rate(IrregularWaves(**w, length_m=g.length_m, beam_m=g.beam_m, draft_m=g.draft_m), rate))
     if c["wind"] is not None:
-        models.append(Wind(**c["wind"], frontal_area_m2=g.frontal_area_m2, lateral_area_m2=g.lateral_area_m2,
-                           length_m=g.length_m))
+        w = dict(c["wind"])
+        rate = w.pop("load_rate_hz")
+        models.append(_at_rate(Wind(**w, frontal_area_m2=g.frontal_area_m2, lateral_area_m2=g.lateral_area_m2,
+                                    length_m=g.length_m), rate))
     if c["current"] is not None:
         models.append(Current(**c["current"], d11=hull.d11, d22=hull.d22, m11=hull.m11, m22=hull.m22))
     return SumLoads(tuple(models), n_vessels)
+
+
+def _at_rate(model, rate_hz: float):
+    """The model at its own rate (sampling.py), or at every call for rate 0."""
+    return model if rate_hz == 0.0 else SampledLoads(model, rate_hz)

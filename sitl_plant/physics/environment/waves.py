@@ -69,13 +69,20 @@ def jonswap_spectrum(omega_rads, hs_m: float, tp_s: float, gamma: float = 3.3) -
 
 
 def _sinc_h(z):
-    """(sin z / z, 3 (sin z - z cos z) / z^3), both 1 at z = 0 (series below |z| = 1e-2)."""
+    """(sin z / z, 3 (sin z - z cos z) / z^3), both 1 at z = 0 (series below |z| = 1e-2).
+
+    Cost: this is most of a wave-load evaluation (two of its six transcendentals per vessel x
+    component), so the series is patched in only where it is needed and z^3 is two products.
+    """
+    sn, cs = np.sin(z), np.cos(z)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sinc = sn / z
+        h = 3.0 * (sn - z * cs) / (z * z * z)
     small = np.abs(z) < 1e-2
-    zs = np.where(small, 1.0, z)
-    sn, cs = np.sin(zs), np.cos(zs)
-    z2 = z * z
-    sinc = np.where(small, 1.0 - z2 / 6.0, sn / zs)
-    h = np.where(small, 1.0 - z2 / 10.0, 3.0 * (sn - zs * cs) / zs**3)
+    if small.any():
+        z2 = z[small] ** 2
+        sinc[small] = 1.0 - z2 / 6.0
+        h[small] = 1.0 - z2 / 10.0
     return sinc, h
 
 
