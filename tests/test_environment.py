@@ -455,3 +455,95 @@ def test_sum_of_models_and_per_vessel_geometry():
                               ("length_m", "beam_m", "frontal_area_m2", "lateral_area_m2", "draft_m")))
         np.testing.assert_allclose(total[i], build_loads(ALL_ON, PAPER, gi, 1)(5.0, x[i:i + 1])[0],
                                    rtol=1e-12, atol=1e-9)
+
+
+# --- loads at their own rate (physics/environment/sampling.py) ---------------------------------
+
+def _open_loop(loads, n_steps, h=0.01):
+    """Three hulls at 2 m/s in head-quartering, beam and following seas, constant thrust."""
+    x = np.zeros((3, 6))
+    x[:, 2] = np.radians([45.0, 135.0, 225.0])
+    x[:, 3] = 2.0
+    tau = np.array([[PAPER.d11 * 2.0, 0.0]] * 3)
+    out, w = np.empty((n_steps, 3, 6)), np.empty((n_steps, 3, 3))
+    for k in range(n_steps):
+        out[k], w[k] = x, loads(k * h, x)
+        x = rk4_step(lambda t, xs: hull_rhs(xs, tau, loads(t, xs), PAPER), k * h, x, h)
+    return out, w
+
+
+def _sea_state_waves():
+    return IrregularWaves(1.0, 6.0, direction_deg=225.0, seed=1)  # the sea-state scenario's sea
+
+
+def test_sampled_wave_loads_within_the_interpolation_error_the_load_spectrum_predicts():
+    """Tolerance from the spectrum: linear interpolation at step dt of a sinusoid of (encounter)
+    frequency w has relative rms error (w dt)^2 / sqrt(120) (sampling.py), so the sampled loads
+    may differ from every-step evaluation by sqrt(sum P(w) (w dt)^4 / 120 / sum P(w)) of their
+    rms, P the load's own spectrum (Hann-windowed periodogram of the every-step record). 1.3x for
+    the periodogram's scatter and the second-order dead-reckoning error of the knots."""
+    from sitl_plant.physics.environment import DEFAULT_LOAD_RATE_HZ, SampledLoads
+    from sitl_plant.physics.environment.sampling import interpolation_rms
+
+    h, n_steps, dt = 0.01, 6000, 1.0 / DEFAULT_LOAD_RATE_HZ
+    exact = _sea_state_waves()
+    traj, w_exact = _open_loop(exact, n_steps, h)
+    sampled = SampledLoads(_sea_state_waves(), DEFAULT_LOAD_RATE_HZ)
+    w_sampled = np.array([sampled(k * h, traj[k]) for k in range(n_steps)])
+    assert sampled.evaluations <= n_steps * h * DEFAULT_LOAD_RATE_HZ + 2  # the cost: one evaluation per knot
+    omega = 2 * np.pi * np.fft.rfftfreq(n_steps, h)[1:]
+    for i in range(3):
+        for d in range(3):
+            s = w_exact[:, i, d]
+            power = np.abs(np.fft.rfft((s - s.mean()) * np.hanning(n_steps)))[1:] ** 2
+            predicted = interpolation_rms(power, omega, dt)
+            got = np.sqrt(np.mean((w_sampled[:, i, d] - s) ** 2)) / np.std(s)
+            assert predicted < 5e-3  # the default rate keeps this sea's loads within 0.5 % rms
+            assert got <= 1.3 * predicted, (i, d, got, predicted)
+
+
+def test_sampled_wave_loads_keep_the_trajectory_of_every_step_evaluation():
+    """The trajectory error is the hull's response to the load error, which is mostly the load
+    itself scaled by ~(w dt)^2 / 12 (the chord of a sinusoid): so |dx| stays within a few eps of
+    the wave-induced motion |x_waves - x_calm|, eps = 3e-3 the worst relative rms load error of
+    the test above; 4 eps for the peak of a record against its rms."""
+    from sitl_plant.physics.environment import DEFAULT_LOAD_RATE_HZ, SampledLoads
+
+    n_steps = 6000
+    exact, _ = _open_loop(_sea_state_waves(), n_steps)
+    sampled, _ = _open_loop(SampledLoads(_sea_state_waves(), DEFAULT_LOAD_RATE_HZ), n_steps)
+    calm, _ = _open_loop(NoLoads(), n_steps)
+    for i in range(3):
+        wave_motion_m = np.max(np.hypot(*(exact[:, i, :2] - calm[:, i, :2]).T))
+        err_m = np.max(np.hypot(*(sampled[:, i, :2] - exact[:, i, :2]).T))
+        assert wave_motion_m > 1.0  # the waves do move the hull
+        assert err_m <= 4 * 3e-3 * wave_motion_m, (i, err_m, wave_motion_m)
+
+
+def test_sampled_loads_interpolate_between_knots_and_restart_when_time_jumps():
+    from sitl_plant.physics.environment import SampledLoads
+
+    class Ramp:  # w = t in every component, so interpolation is exact and the knots are visible
+        calls = []
+
+        def __call__(self, t, x):
+            self.calls.append(t)
+            return np.full((x.shape[0], 3), t)
+
+    s = SampledLoads(Ramp(), 10.0)
+    x = states(2)
+    for t in (0.0, 0.05, 0.1, 0.105, 0.2, 0.3):
+        np.testing.assert_allclose(s(t, x), t, rtol=0, atol=1e-12)
+    assert Ramp.calls == pytest.approx([0.0, 0.1, 0.2, 0.3])  # one evaluation per knot
+    np.testing.assert_allclose(s(7.33, x), 7.33, atol=1e-12)  # a jump: both knots of its interval
+    assert Ramp.calls[-2:] == pytest.approx([7.3, 7.4])
+    with pytest.raises(ValueError, match="load_rate_hz"):
+        SampledLoads(Ramp(), 0.0)
+
+
+@pytest.mark.parametrize("field", ["waves.load_rate_hz", "wind.load_rate_hz"])
+def test_load_rate_validated(field):
+    sec, key = field.split(".")
+    with pytest.raises(ValueError, match=field):
+        build_loads({sec: {key: -1.0}}, PAPER, GEOM, 1)
+    assert build_loads({sec: {key: 0.0}}, PAPER, GEOM, 1).models[0].__class__.__name__ in ("IrregularWaves", "Wind")

@@ -11,9 +11,10 @@ waves and current TOWARD which they travel/flow, wind FROM which it blows.
 
 ``waves.load_rate_hz`` and ``wind.load_rate_hz``: the rate at which those loads are evaluated
 (sampling.py: knots, linear in time between them); 0 evaluates them at every call (every RK4
-stage). The default, 10 Hz, keeps the interpolation error of the loads near 0.1 % rms for the
-sea states the schema allows with Tp >= 4 s (sampling.interpolation_rms; tests/test_environment.py)
-at a tenth of the every-step cost at the 100 Hz physics rate. A scenario must also make 1 / rate
+stage). The default, 10 Hz, keeps the wave loads of the sea-state scenario (Tp 6 s) within
+0.1-0.3 % rms of every-step evaluation (measured, and as sampling.interpolation_rms predicts from
+the load spectrum: tests/test_environment.py); the error scales as (wp dt)^2, so ~0.6 % at Tp 4 s
+and 2.5x more at 5 Hz. It costs one evaluation per 10 physics steps instead of four per step. A scenario must also make 1 / rate
 a whole number of physics steps (sitl_plant/scenario.py), so the knots fall on step boundaries.
 """
 
