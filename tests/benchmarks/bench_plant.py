@@ -1,10 +1,14 @@
 """Benchmark of the plant: physics step cost per vessel vs N, and the state-publish rate.
 
-Not a test: measured by the runner (``.venv/bin/python tests/benchmarks/run.py --only plant,publish``).
+Not a test: measured by the runner (``.venv/bin/python tests/benchmarks/run.py --only plant,publish,sea``).
 
 - step: PlantCore.step (RK4 of eq. (1) for all N hulls + the paper's loads), us per vessel;
 - publish: VesselState build + serialize + zenoh put over loopback TCP to a subscriber in a
-  second session, messages per second sustained, and the share received.
+  second session, messages per second sustained, and the share received;
+- sea (``bench_sea_pace``, ``bench_process_publish``): N hulls with every load on (the sea-state
+  scenario's waves, gusty wind and current) at their own rate against every-step evaluation: the
+  pace of PlantCore.step, and the plant process publishing N states at 10 Hz in real time to a
+  zenoh subscriber in another process that counts them.
 """
 
 from __future__ import annotations
@@ -71,3 +75,101 @@ def bench_publish(n: int, port: int, seconds: float = 2.0) -> tuple[float, float
     b.close()
     a.close()
     return sent / el, got[0] / max(sent, 1)
+
+
+# --- the plant at scale with every load on (README "Plant at scale") -------------------------------
+
+def make_sea_scenario(n: int, load_rate_hz: float, state_rate_hz: float = 50.0):
+    """sea-state (JONSWAP waves, gusty wind, current, the paper's disturbance) with n followers on a
+    10 m grid; load_rate_hz for the waves and the wind (0: every RK4 stage, the path before
+    physics/environment/sampling.py)."""
+    doc = load_document("sea-state")
+    doc.pop("presets", None)
+    for sec in ("waves", "wind"):
+        doc["environment"][sec]["load_rate_hz"] = float(load_rate_hz)
+    doc["plant"]["state_rate_hz"] = float(state_rate_hz)
+    f0 = doc["followers"][0]
+    doc["followers"] = [dict(f0, id=10 + i, x_m=float(i % 100) * 10.0, y_m=float(i // 100) * 10.0) for i in range(n)]
+    return build(doc)
+
+
+def bench_sea_pace(n: int, load_rate_hz: float, sim_s: float, repeats: int = 3) -> tuple[list[float], list[float]]:
+    """Sim s per wall s, and per CPU s of this process, of PlantCore.step (100 Hz physics, every
+    load on), one sample per repeat (the CPU figure is what an idle core would do on a shared box)."""
+    scn = make_sea_scenario(n, load_rate_hz)
+    core = PlantCore(scn, PlantSettings.from_scenario(scn))
+    core.tau[:] = (5e4, 1e6)
+    steps = max(1, int(round(sim_s / core.h_s)))
+    for _ in range(min(steps, 10)):  # warm-up
+        core.step()
+    wall, cpu = [], []
+    for _ in range(repeats):
+        t0, c0 = time.perf_counter(), time.process_time()
+        for _ in range(steps):
+            core.step()
+        wall.append(steps * core.h_s / (time.perf_counter() - t0))
+        cpu.append(steps * core.h_s / max(time.process_time() - c0, 1e-9))
+    return wall, cpu
+
+
+_COUNTER = """
+import os, sys, time
+from autopilot.zenoh_link import open_session
+s = open_session(["tcp/127.0.0.1:0"], [sys.argv[1]])
+got = [0]
+sub = s.declare_subscriber("usv/*/state", lambda sample: got.__setitem__(0, got[0] + 1))
+print("ready", flush=True)
+sys.stdin.readline()  # the plant has stopped
+time.sleep(1.0)  # what is still in flight
+print(got[0], flush=True)
+os._exit(0)  # no orderly zenoh shutdown needed
+"""
+
+
+def bench_process_publish(n: int, load_rate_hz: float, seconds: float, state_rate_hz: float = 10.0) -> dict:
+    """The plant process (cli.PlantProcess: real time, 100 Hz physics, n vessels' state at
+    state_rate_hz, every load on) for ``seconds`` of sim time, and a zenoh subscriber in another
+    process counting every usv/*/state sample. Returns sent, received, the share received, the
+    states per wall second and the pace (sim s per wall s)."""
+    import argparse
+    import subprocess
+
+    from sitl_plant.process.cli import PlantProcess
+
+    port = free_port()
+    endpoint = f"tcp/127.0.0.1:{port}"
+    scn = make_sea_scenario(n, load_rate_hz, state_rate_hz)
+    args = argparse.Namespace(zenoh=endpoint, connect=[], zenoh_namespace=None, mcap=None, pacing="realtime",
+                              speedup=1.0, duration=seconds)
+    plant = PlantProcess(args, scn)
+    counter = subprocess.Popen([sys.executable, "-c", _COUNTER, endpoint], stdin=subprocess.PIPE,
+                               stdout=subprocess.PIPE, text=True)
+    try:
+        assert counter.stdout.readline().strip() == "ready"
+        time.sleep(1.0)  # the subscription reaches the plant's session
+        sent = [0]
+        pubs = plant.state_pubs
+        for vid, pub in list(pubs.items()):  # count the plant's own puts, unchanged otherwise
+            pubs[vid] = _Counting(pub, sent)
+        t0 = time.perf_counter()
+        plant.run()
+        wall = time.perf_counter() - t0
+        counter.stdin.write("stop\n")
+        counter.stdin.flush()
+        got = int(counter.stdout.readline().strip())
+        counter.wait(timeout=30)
+    finally:
+        if counter.poll() is None:
+            counter.kill()
+        plant.close()
+    return {"sent": sent[0], "received": got, "share": got / max(sent[0], 1), "states_per_s": sent[0] / wall,
+            "received_per_s": got / wall, "pace": plant.core.t_s / wall, "overruns": plant.overruns}
+
+
+class _Counting:
+    def __init__(self, pub, counter: list) -> None:
+        self.pub, self.counter = pub, counter
+
+    def put(self, payload) -> None:
+        self.counter[0] += 1
+        self.pub.put(payload)

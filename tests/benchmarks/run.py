@@ -9,6 +9,9 @@ each baseline) and writes the same as JSON. Benchmarks (``--only``; all by defau
   loop        us per autopilot tick beyond the control law (bench_loop_tick.py) | the law itself
   plant       us per vessel per plant step, N vessels | a per-vessel loop of the same step
   publish     states/s the plant's publication sustains over zenoh | N = 1
+  sea         1000 hulls, every load on (waves, gusty wind, current): PlantCore pace, and the plant
+              process's 10 Hz states received by a zenoh subscriber | the same with the loads
+              evaluated at every RK4 stage (load_rate_hz = 0); 100 hulls in --quick
   lockstep    lockstep swarm of real processes, 2 followers: pace (sim s per wall s) and start-up |
               bare zenoh ping-pong (floor), in-process simulator (ceiling), one process's imports
   lockstep20  the same with 20 followers (not in --quick)
@@ -121,6 +124,32 @@ def bench_publish(a) -> list[Figure]:
     return out
 
 
+def bench_sea(a) -> list[Figure]:
+    from bench_plant import bench_process_publish, bench_sea_pace
+
+    from sitl_plant.physics.environment import DEFAULT_LOAD_RATE_HZ as rate
+
+    n = 100 if a.quick else 1000
+    wall, cpu = bench_sea_pace(n, rate, 1.0 if a.quick else 2.0, 3)
+    base_wall, base_cpu = bench_sea_pace(n, 0.0, 0.05, 3)  # today's every-step path: ~1 s a step at N = 1000
+    out = [figure(f"plant pace, {n} hulls, every load on", "x real time", wall, [("every-step loads", base_wall)],
+                  ">= 20x", min(wall) >= 20.0),
+           figure(f"plant pace, {n} hulls, every load on (CPU time)", "x real time", cpu,
+                  [("every-step loads", base_cpu)])]
+    runs = [bench_process_publish(n, rate, 3.0 if a.quick else 10.0) for _ in range(a.repeat)]
+    base = [bench_process_publish(n, 0.0, 0.2)]  # two state ticks: the every-step path is far from real time
+    need = 0.99 * 10.0 * (n + 1)  # + the leader
+    out.append(figure(f"plant process, {n + 1} states at 10 Hz, received", "states/s",
+                      [r["received_per_s"] for r in runs], [("every-step loads", [r["received_per_s"] for r in base])],
+                      f">= {need:.0f}/s (99 % of 10 Hz)", min(r["received_per_s"] for r in runs) >= need))
+    out.append(figure(f"plant process, {n + 1} states at 10 Hz, share received", "%", [100 * r["share"] for r in runs],
+                      [("every-step loads", [100 * r["share"] for r in base])], ">= 99 %",
+                      min(r["share"] for r in runs) >= 0.99))
+    out.append(figure(f"plant process pace, {n} hulls", "x real time", [r["pace"] for r in runs],
+                      [("every-step loads", [r["pace"] for r in base])]))
+    return out
+
+
 def _import_floor() -> float:
     """Wall s of one interpreter importing the autopilot process (the floor of one start-up)."""
     t0 = time.monotonic()
@@ -158,6 +187,7 @@ def bench_realtime(a) -> list[Figure]:
 
 BENCHES = {
     "controller": bench_controller, "loop": bench_loop, "plant": bench_plant, "publish": bench_publish,
+    "sea": bench_sea,
     "lockstep": lambda a: _lockstep(a, 2, 40.0), "lockstep20": lambda a: _lockstep(a, 20, 10.0),
     "realtime": bench_realtime,
 }

@@ -41,8 +41,9 @@ rho g a (1 - e^(-kT)) k L B (L^2 - B^2) / 24 sin(2 beta_r). Loads scale with Hs,
 L, B, T, and with heading through beta_r. The box has block coefficient 1, so the loads are an
 upper estimate for a real hull form. They are zero-mean, at wave frequency, and large: for the
 paper hull in Hs = 1.5 m, Tp = 7 s, rms surge ~50 kN in head seas and rms sway ~75 kN in beam seas
-(the paper's disturbance is 4 kN). Cost: O(N x n_f x n_d) per call, ~0.3 ms for 3 vessels x 420
-components, ~0.1 s for 1000 vessels.
+(the paper's disturbance is 4 kN). Cost: O(N x n_f x n_d) per call, ~25 ms for 1000 vessels x 420
+components on one core (float32 kernel, ``_fk_loads``); at the default load_rate_hz (sampling.py)
+one call per 10 physics steps.
 """
 
 from __future__ import annotations
@@ -69,20 +70,21 @@ def jonswap_spectrum(omega_rads, hs_m: float, tp_s: float, gamma: float = 3.3) -
 
 
 def _sinc_h(z):
-    """(sin z / z, 3 (sin z - z cos z) / z^3), both 1 at z = 0 (series below |z| = 1e-2).
+    """(sin z / z, 3 (sin z - z cos z) / z^3), both 1 at z = 0.
 
-    Cost: this is most of a wave-load evaluation (two of its six transcendentals per vessel x
-    component), so the series is patched in only where it is needed and z^3 is two products.
+    Below |z| = 0.2 their series to z^4 (truncation < 2e-8): in float32 (``_fk_loads``) the closed
+    form of h cancels badly for small z (sin z - z cos z ~ z^3 / 3). Patched in only where needed:
+    these are two of the six transcendentals per vessel x component of a wave-load evaluation.
     """
     sn, cs = np.sin(z), np.cos(z)
     with np.errstate(divide="ignore", invalid="ignore"):
         sinc = sn / z
         h = 3.0 * (sn - z * cs) / (z * z * z)
-    small = np.abs(z) < 1e-2
+    small = np.abs(z) < 0.2
     if small.any():
         z2 = z[small] ** 2
-        sinc[small] = 1.0 - z2 / 6.0
-        h[small] = 1.0 - z2 / 10.0
+        sinc[small] = 1.0 - z2 / 6.0 + z2 * z2 / 120.0
+        h[small] = 1.0 - z2 / 10.0 + z2 * z2 / 280.0
     return sinc, h
 
 
@@ -105,20 +107,51 @@ def froude_krylov_box(t_s: float, x: np.ndarray, amp_m, omega_rads, k_radm, thet
     return _fk_loads(t_s, x, f0, omega_rads, phase_rad, k_radm, ct, st, L, B)
 
 
+# vessels per block of the kernel: its (block x components) float32 temporaries (~100 kB for 420
+# components) stay in cache instead of allocating and faulting in megabytes per operation
+_BLOCK_ROWS = 64
+TWO_PI = 2.0 * np.pi
+
+
 def _fk_loads(t_s, x, f0, omega, phase, k, ct, st, L, B):
-    """froude_krylov_box with the state-independent parts precomputed (ct, st = cos, sin theta)."""
-    th0 = omega * t_s + phase - (x[:, 0:1] * (k * ct) + x[:, 1:2] * (k * st))
-    cp, sp = np.cos(x[:, 2:3]), np.sin(x[:, 2:3])
-    c, s = ct * cp + st * sp, st * cp - ct * sp  # cos, sin(theta - psi)
-    zl, zb = (0.5 * L) * k * c, (0.5 * B) * k * s
-    (sl, hl), (sb, hb) = _sinc_h(zl), _sinc_h(zb)
-    fs = f0 * sl * sb * np.sin(th0)
-    out = np.empty((x.shape[0], 3))
-    out[:, 0] = -np.sum(fs * c, axis=1)
-    out[:, 1] = -np.sum(fs * s, axis=1)
-    yaw = (f0 * k / 12.0) * (s * c) * (L**2 * hl * sb - B**2 * hb * sl)
-    out[:, 2] = np.sum(yaw * np.cos(th0), axis=1)
+    """froude_krylov_box with the state-independent parts precomputed (ct, st = cos, sin theta).
+
+    Precision: the phase theta_0 is formed and reduced to [-pi, pi] in float64, then the
+    (vessel x component) products and transcendentals run in float32 (numpy's float32 sin/cos
+    are SIMD, its float64 ones are not: ~5x faster here) and the sums over components in float64.
+    Error ~1e-7 of each component, ~1e-5 of the rms yaw load after the cancellation in the yaw
+    bracket (measured), far below the sampling error (sampling.py). Each row is computed alone
+    (per-block elementwise work, per-row sums), so a vessel's loads have the same bits whatever
+    the number of vessels beside it (the batch engine relies on it, tests/test_batch.py).
+    """
+    n = x.shape[0]
+    out = np.empty((n, 3))
+    time_phase = np.remainder(omega * t_s + phase, TWO_PI)  # w t + phi, per component (float64)
+    kx, ky = k * ct, k * st
+    k32, ct32, st32 = (np.asarray(a, np.float32) for a in (k, ct, st))
+    f0_32, half_l, half_b = (np.asarray(a, np.float32) for a in (f0, 0.5 * L, 0.5 * B))
+    l2, b2 = (np.asarray(a * a, np.float32) for a in (L, B))
+    for i in range(0, n, _BLOCK_ROWS):
+        rows = slice(i, i + _BLOCK_ROWS)
+        xb = x[rows]
+        th0 = time_phase - (xb[:, 0:1] * kx + xb[:, 1:2] * ky)  # theta_0 at each vessel
+        th0 = (th0 - TWO_PI * np.rint(th0 / TWO_PI)).astype(np.float32)
+        psi = xb[:, 2:3]
+        cp, sp = np.cos(psi).astype(np.float32), np.sin(psi).astype(np.float32)
+        c, s = ct32 * cp + st32 * sp, st32 * cp - ct32 * sp  # cos, sin(theta - psi)
+        f0b, hl_b, hb_b, l2b, b2b = (_rows(a, rows, n) for a in (f0_32, half_l, half_b, l2, b2))
+        (sl, hl), (sb, hb) = _sinc_h(hl_b * k32 * c), _sinc_h(hb_b * k32 * s)
+        fs = f0b * sl * sb * np.sin(th0)
+        out[rows, 0] = -np.sum((fs * c).astype(np.float64), axis=1)
+        out[rows, 1] = -np.sum((fs * s).astype(np.float64), axis=1)
+        yaw = (f0b * k32 / 12.0) * (s * c) * (l2b * hl * sb - b2b * hb * sl)
+        out[rows, 2] = np.sum((yaw * np.cos(th0)).astype(np.float64), axis=1)
     return out
+
+
+def _rows(a, rows: slice, n: int):
+    """The block's rows of a per-vessel (N, 1) or (N, M) array; anything else broadcasts."""
+    return a[rows] if a.ndim == 2 and a.shape[0] == n and n > 1 else a
 
 
 class IrregularWaves:
