@@ -116,9 +116,12 @@ def test_impaired_runs_equal_the_one_run_path(cell):
                                                         f"impairments.leader_link.seed={200 + p}"]) for p in range(3)])
 
 
-def test_sea_loads_equal_the_one_run_path():
+@pytest.mark.parametrize("load_rate_hz", [10.0, 0.0])
+def test_sea_loads_equal_the_one_run_path(load_rate_hz):
+    """At their own rate (the knots: sampling.py) and evaluated at every RK4 stage."""
     sea = ["environment.waves.enabled=true", "environment.wind.enabled=true", "environment.wind.gust_std_ms=2.0",
-           "environment.current.enabled=true", "duration_s=8"]
+           "environment.current.enabled=true", "duration_s=8", f"environment.waves.load_rate_hz={load_rate_hz}",
+           f"environment.wind.load_rate_hz={load_rate_hz}"]
     rng = random.Random(9)
     _assert_runs_equal([resolve("paper-line", "practical", sea + list(_random_pose("paper-line", rng))) for _ in range(3)])
 

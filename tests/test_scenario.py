@@ -6,7 +6,7 @@ import pytest
 
 from autopilot.control import DynamicLaw, VirtualLaw, YawMode
 from autopilot.control.params import PARAM_TABLE
-from sitl_plant.scenario import ScenarioError, builtin_names, load_document, resolve
+from sitl_plant.scenario import ScenarioError, build, builtin_names, load_document, resolve
 
 
 def test_builtins_resolve_with_every_parameter_explicit():
@@ -79,6 +79,23 @@ def test_environment_tables_explicit_and_validated(tmp_path):
         resolve(str(bad))
     scn = resolve("paper-line", "practical")
     assert not any(scn.environment[k]["enabled"] for k in ("waves", "wind", "current"))
+
+
+@pytest.mark.parametrize("sec", ["waves", "wind"])
+def test_load_rate_explicit_and_on_physics_step_boundaries(sec):
+    """[environment.*] load_rate_hz: its knots must fall on physics steps (sampling.py); 0 = every call."""
+    assert resolve("sea-state").environment[sec]["load_rate_hz"] == 10.0
+    assert resolve("sea-state", None, [f"environment.{sec}.load_rate_hz=0"]).environment[sec]["load_rate_hz"] == 0.0
+    assert resolve("sea-state", None, [f"environment.{sec}.load_rate_hz=25"]).loads()  # 4 steps of 0.01 s
+    with pytest.raises(ScenarioError, match=f"environment.{sec}.load_rate_hz: 1/30 s must be a whole multiple"):
+        resolve("sea-state", None, [f"environment.{sec}.load_rate_hz=30"])
+    with pytest.raises(ScenarioError, match=f"environment.{sec}.load_rate_hz"):
+        resolve("sea-state", None, [f"environment.{sec}.load_rate_hz=-1"])
+    doc = load_document("sea-state")
+    doc.pop("presets", None)
+    del doc["environment"][sec]["load_rate_hz"]
+    with pytest.raises(ScenarioError, match="load_rate_hz"):
+        build(doc)
 
 
 def test_scenario_practical_presets_match_the_autopilot_defaults():

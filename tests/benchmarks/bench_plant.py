@@ -119,8 +119,11 @@ s = open_session(["tcp/127.0.0.1:0"], [sys.argv[1]])
 got = [0]
 sub = s.declare_subscriber("usv/*/state", lambda sample: got.__setitem__(0, got[0] + 1))
 print("ready", flush=True)
-sys.stdin.readline()  # the plant has stopped
-time.sleep(1.0)  # what is still in flight
+sys.stdin.readline()  # the plant has stopped: count what is still in flight, until 1 s passes without a sample
+last, end = -1, time.monotonic() + 30.0
+while got[0] != last and time.monotonic() < end:
+    last = got[0]
+    time.sleep(1.0)
 print(got[0], flush=True)
 os._exit(0)  # no orderly zenoh shutdown needed
 """
@@ -129,8 +132,10 @@ os._exit(0)  # no orderly zenoh shutdown needed
 def bench_process_publish(n: int, load_rate_hz: float, seconds: float, state_rate_hz: float = 10.0) -> dict:
     """The plant process (cli.PlantProcess: real time, 100 Hz physics, n vessels' state at
     state_rate_hz, every load on) for ``seconds`` of sim time, and a zenoh subscriber in another
-    process counting every usv/*/state sample. Returns sent, received, the share received, the
-    states per wall second and the pace (sim s per wall s)."""
+    process counting every usv/*/state sample (until none has come for 1 s: a subscriber that is
+    behind still receives its backlog; counting too early showed 50-80 % "lost" that all came).
+    Returns sent, received, the share received, both per wall second of the plant's run, and the
+    pace (sim s per wall s)."""
     import argparse
     import subprocess
 
