@@ -166,7 +166,8 @@ class PlantCore:
 
     # --- physics -------------------------------------------------------------------------
     def step(self) -> None:
-        """One RK4 step of every hull with the held commands; loads evaluated inside RK4."""
+        """One RK4 step of every hull with the held commands; loads evaluated inside RK4 (waves and
+        wind at their own rate, linear between knots: physics/environment/sampling.py)."""
         t = self.t_s
         loads, hull = self.loads, self.scn.hull
         tau = self.thrusters.step(self.tau)  # through the thrusters' lag and slew (identity when off)

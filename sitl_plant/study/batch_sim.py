@@ -15,8 +15,10 @@ streams, drawn in blocks), the navigation filter (autopilot/navigation.BatchNavi
 lag and slew (physics/actuators.Thrusters, already vectorized) and model mismatch (per-lane
 controller rows) are vectorized; the leader link keeps one scalar ``LeaderFeed`` per lane, fed
 only on the ticks a message is sent or arrives, and extrapolates every lane's estimate at once
-(study/onboard.py BatchLeaderFeeds). The sea loads (waves, wind, current) were vectorized over
-vessels already and give the same bits for 2 or 2000 rows. Nothing falls back today
+(study/onboard.py BatchLeaderFeeds). The sea loads (waves, wind, current) are vectorized over
+vessels and give the same bits for 2 or 2000 rows (the wave kernel works per row: waves.py); at
+their own rate (physics/environment/sampling.py) their knots come from the same calls of
+rk4_step at the same times as in the one-run path, so they are the same knots. Nothing falls back today
 (``fallback_reason``); study/batch_jobs.py still runs a job that writes files, or a group of
 one, on the one-run path.
 """
