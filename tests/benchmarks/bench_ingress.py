@@ -118,6 +118,22 @@ def _receive(kind: str, frames: int, rate_hz: float) -> tuple[float, Counter]:
     return (c1 - c0) / max(frames, 1), counters
 
 
+KINDS = ("screened", "python screen", "parsed", "floor")
+
+
+def measure(frames: int, rate_hz: float, repeat: int) -> dict[str, dict]:
+    """Per way of reading: CPU µs per datagram of each repeat, and the link's counters of the last."""
+    out = {}
+    for kind in KINDS:
+        runs = [_receive(kind, frames, rate_hz) for _ in range(repeat)]
+        samples = [cpu * 1e6 for cpu, _ in runs]
+        out[kind] = {"us_per_datagram_median": statistics.median(samples), "samples": samples,
+                     "counters": dict(runs[-1][1])}
+        print(f"{kind}: {statistics.median(samples):.1f} us CPU per datagram ({', '.join(f'{s:.1f}' for s in samples)}); "
+              f"counters {dict(runs[-1][1])}", file=sys.stderr, flush=True)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--frames", type=int, default=20000)
@@ -125,14 +141,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--json", default=None)
     a = ap.parse_args(argv)
-    out = {}
-    for kind in ("screened", "python screen", "parsed", "floor"):
-        runs = [_receive(kind, a.frames, a.rate) for _ in range(a.repeat)]
-        samples = [cpu * 1e6 for cpu, _ in runs]
-        out[kind] = {"us_per_datagram_median": statistics.median(samples), "samples": samples,
-                     "counters": dict(runs[-1][1])}
-        print(f"{kind}: {statistics.median(samples):.1f} us CPU per datagram ({', '.join(f'{s:.1f}' for s in samples)}); "
-              f"counters {dict(runs[-1][1])}", file=sys.stderr, flush=True)
+    out = measure(a.frames, a.rate, a.repeat)
     print("| reading | CPU µs per hostile datagram (median) | ratio to parsed |")
     print("|---|---|---|")
     for kind, r in out.items():

@@ -16,6 +16,8 @@ each baseline) and writes the same as JSON. Benchmarks (``--only``; all by defau
               bare zenoh ping-pong (floor), in-process simulator (ceiling), one process's imports
   lockstep20  the same with 20 followers (not in --quick)
   realtime    real-time loop lateness at 50 Hz | a bare sleep loop's lateness (not in --quick)
+  ingress     CPU per fuzzed MAVLink datagram through a follower's link, screened | the header screen
+              alone, no screen (every datagram parsed), a bare recvfrom loop (bench_ingress.py)
 
 Samples are per call for the micro benchmarks and per repeat for the process-level ones
 (``--repeat``). Not part of the default test run; tests/test_benchmarks.py runs a cheap one.
@@ -150,6 +152,14 @@ def bench_sea(a) -> list[Figure]:
     return out
 
 
+def bench_ingress(a) -> list[Figure]:
+    from bench_ingress import measure
+
+    r = measure(4000 if a.quick else 20000, 5000.0, a.repeat)
+    return [figure("MAVLink link CPU per fuzzed datagram, screened (kernel filter + header screen)", "us",
+                   r["screened"]["samples"], [(k, r[k]["samples"]) for k in ("python screen", "parsed", "floor")])]
+
+
 def _import_floor() -> float:
     """Wall s of one interpreter importing the autopilot process (the floor of one start-up)."""
     t0 = time.monotonic()
@@ -187,7 +197,7 @@ def bench_realtime(a) -> list[Figure]:
 
 BENCHES = {
     "controller": bench_controller, "loop": bench_loop, "plant": bench_plant, "publish": bench_publish,
-    "sea": bench_sea,
+    "sea": bench_sea, "ingress": bench_ingress,
     "lockstep": lambda a: _lockstep(a, 2, 40.0), "lockstep20": lambda a: _lockstep(a, 20, 10.0),
     "realtime": bench_realtime,
 }
