@@ -15,7 +15,7 @@ DISTRIBUTION = "usv-formation-autopilot"
 EXIT_USER_MISTAKE = 2
 # optional imports -> the pyproject.toml extras that install them
 EXTRAS_OF_MODULE = {"matplotlib": ("sim", "gcs"), "mavsdk": ("interop",), "MAVProxy": ("interop",),
-                    "foxglove": ("foxglove",)}
+                    "foxglove": ("foxglove",), "dask": ("dist",), "distributed": ("dist",)}
 
 
 class UserMistake(Exception):
