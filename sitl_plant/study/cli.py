@@ -2,12 +2,15 @@
 
     usv-sim run SCENARIO [--preset paper|practical] [--set key=value ...] --out DIR
     usv-sim reproduce --out DIR [--jobs N] [--quick] [--robustness] [--engine batch|one-run]
+                      [--scheduler tcp://HOST:8786]
     usv-sim robustness --out DIR [--jobs N] [--quick] [--cells a,b] [--poses N] [--engine batch|one-run]
+                       [--scheduler tcp://HOST:8786]
     usv-sim list                 built-in scenarios and their presets
     usv-sim params               the controller parameter table (markdown)
 
 Exit codes: 0 success (run: stable), 2 bad input (scenario, preset, override) or another user's
-mistake (missing file, closed pipe, missing extra: one line, no traceback), 3 run unstable.
+mistake (missing file, closed pipe, missing extra, a --scheduler that does not answer: one line,
+no traceback), 3 run unstable.
 """
 
 from __future__ import annotations
@@ -57,7 +60,8 @@ def cmd_run(args) -> int:
 def cmd_reproduce(args) -> int:
     from .reproduce import reproduce
 
-    return reproduce(args.out, jobs=args.jobs, quick=args.quick, robustness=args.robustness, engine=args.engine)
+    return reproduce(args.out, jobs=args.jobs, quick=args.quick, robustness=args.robustness, engine=args.engine,
+                     scheduler=args.scheduler)
 
 
 def cmd_robustness(args) -> int:
@@ -66,7 +70,7 @@ def cmd_robustness(args) -> int:
     cells = [c.strip() for c in args.cells.split(",")] if args.cells else None
     try:
         return robustness(args.out, jobs=args.jobs, quick=args.quick, cells=cells, poses=args.poses,
-                          engine=args.engine)
+                          engine=args.engine, scheduler=args.scheduler)
     except ValueError as exc:
         print(f"usv-sim: error: {exc}", file=sys.stderr)
         return 2
@@ -91,6 +95,12 @@ def _engine_flag(ap) -> None:
     ap.add_argument("--engine", choices=("batch", "one-run"), default="batch",
                     help="batch: runs that share a scenario integrate together (sitl_plant/study/batch_jobs.py; "
                          "runs that cannot are named on stderr); one-run: every run alone")
+    from .batch_jobs import scheduler_address  # no dask: that is imported only when the flag is given
+
+    ap.add_argument("--scheduler", type=scheduler_address, default=None, metavar="tcp://HOST:8786",
+                    help="run the batches and runs on this dask.distributed scheduler's workers (the dist "
+                         "extra; every worker host needs the project installed) instead of local processes; "
+                         "--jobs then sets how many tasks the plan cuts (default: the cluster's threads)")
 
 
 def build_parser() -> argparse.ArgumentParser:

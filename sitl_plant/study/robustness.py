@@ -17,7 +17,7 @@ import sys
 import time
 from pathlib import Path
 
-from .batch_jobs import run_jobs
+from .batch_jobs import cluster_threads, connect, run_jobs
 from .plan import QUICK_DURATION_S, SCENARIOS, _random_pose
 from .robustness_cells import CELLS, CELLS_BY_NAME, LAWS
 from .runner import Job, clean_json
@@ -46,9 +46,10 @@ def plan(cells: list[str], poses: int, quick: bool) -> list[Job]:
 
 
 def robustness(out_dir: str, jobs: int | None = None, quick: bool = False, cells: list[str] | None = None,
-               poses: int | None = None, engine: str = "batch") -> int:
+               poses: int | None = None, engine: str = "batch", scheduler: str | None = None) -> int:
     """The envelope -> ROBUSTNESS.md; the runs of a cell that share a scenario run as one batch
-    (batch_jobs.py) unless the cell needs a feature the batch engine has not vectorized."""
+    (batch_jobs.py) unless the cell needs a feature the batch engine has not vectorized; on local
+    processes, or on the dask cluster whose scheduler is at ``scheduler`` (tcp://HOST:8786)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     names = cells or [c.name for c in CELLS]
@@ -56,10 +57,15 @@ def robustness(out_dir: str, jobs: int | None = None, quick: bool = False, cells
     if unknown:
         raise ValueError(f"unknown cell(s) {', '.join(unknown)}; cells: {', '.join(CELLS_BY_NAME)}")
     runs = plan(names, poses or (QUICK_POSES if quick else POSES), quick)
-    workers = jobs or os.cpu_count() or 1
-    sys.stderr.write(f"robustness: {len(runs)} runs on {workers} worker(s) -> {out}\n")
-    t0 = time.time()
-    results = run_jobs(runs, workers, "robustness", engine=engine)
+    client = connect(scheduler) if scheduler else None
+    try:
+        workers = jobs or (cluster_threads(client) if client is not None else os.cpu_count() or 1)
+        sys.stderr.write(f"robustness: {len(runs)} runs on {workers} worker(s) -> {out}\n")
+        t0 = time.time()
+        results = run_jobs(runs, workers, "robustness", engine=engine, client=client)
+    finally:
+        if client is not None:
+            client.close()
     (out / "robustness.json").write_text(json.dumps(clean_json(results), indent=1) + "\n")
     from .robustness_report import write_robustness
 
