@@ -1,5 +1,10 @@
 """zenoh for every process: the one session configuration (peer mode, explicit TCP endpoints,
-multicast scouting off; DESIGN.md, Contracts) and the autopilot's endpoint, ``ZenohLink``."""
+multicast scouting off; DESIGN.md, Contracts) and the autopilot's endpoint, ``ZenohLink``.
+
+A swarm that spans hosts (README, "Beyond one machine"): the plant's session runs in router mode
+(``usv-plant --zenoh tcp/0.0.0.0:7447 --zenoh-mode router``: zenoh's own router, in process; the
+Python package's ``zenoh.open`` with ``mode: "router"``) and every boat's autopilot, a peer,
+connects to tcp/<plant-host>:7447."""
 
 from __future__ import annotations
 
@@ -9,16 +14,24 @@ import json
 from autopilot.console_script import PortBusy, UserMistake
 
 
-def zenoh_config(listen: list[str], connect: list[str] | None = None, namespace: str | None = None):
+MODES = ("peer", "router")
+
+
+def zenoh_config(listen: list[str], connect: list[str] | None = None, namespace: str | None = None,
+                 mode: str = "peer"):
     """namespace: zenoh's session namespace, a prefix on every key on the wire (``usv-i3/usv/2/state``)
     that the session's own code never sees; one swarm instance's processes share it, so another
-    instance's keys are invisible to them even when the sessions meet."""
+    instance's keys are invisible to them even when the sessions meet. mode: "peer" (every process
+    by default) or "router" (the plant host's session of a swarm across hosts: it routes between
+    the boats that connect to it)."""
     import zenoh
 
+    if mode not in MODES:
+        raise ValueError(f"zenoh mode {mode!r} is not one of {', '.join(MODES)}")
     c = zenoh.Config()
     if namespace:
         c.insert_json5("namespace", json.dumps(namespace))
-    c.insert_json5("mode", '"peer"')
+    c.insert_json5("mode", json.dumps(mode))
     c.insert_json5("scouting/multicast/enabled", "false")
     c.insert_json5("listen/endpoints", json.dumps(list(listen)))
     if connect:
@@ -48,17 +61,21 @@ def viz_encoding(schema: str):
     return zenoh.Encoding.APPLICATION_PROTOBUF.with_schema(schema)
 
 
-def open_session(listen: list[str], connect: list[str] | None = None, namespace: str | None = None):
+def open_session(listen: list[str], connect: list[str] | None = None, namespace: str | None = None,
+                 mode: str = "peer"):
     """A zenoh session; a listen endpoint already taken (another instance running) is PortBusy,
-    an endpoint that is not <protocol>/<address> a UserMistake naming it."""
+    an endpoint that is not <protocol>/<address> a UserMistake naming it, one this host has no
+    such address for (a router on another host's address) a UserMistake too."""
     import zenoh
 
     try:
-        return zenoh.open(zenoh_config(listen, connect, namespace))
+        return zenoh.open(zenoh_config(listen, connect, namespace, mode))
     except zenoh.ZError as exc:
         if "Address already in use" in str(exc):
             raise PortBusy(f"zenoh cannot listen on {', '.join(listen)}: address already in use "
                            "(another swarm or plant on this port? usv-swarm -I N offsets every port)") from exc
+        if "Cannot assign requested address" in str(exc):
+            raise UserMistake(f"zenoh cannot listen on {', '.join(listen)}: no such address on this host") from exc
         if "Endpoints must be of the form" in str(exc):
             raise UserMistake(f"zenoh endpoint not like tcp/HOST:PORT: {', '.join([*listen, *(connect or [])])}") \
                 from exc

@@ -1,7 +1,7 @@
 """``usv-plant``: the SITL plant process — the sea and the hulls, over zenoh.
 
     usv-plant --scenario NAME|FILE [--preset P] [--set k=v ...] [--zenoh tcp/127.0.0.1:7447]
-              [--connect ENDPOINT ...] [--pacing realtime|lockstep] [--speedup X]
+              [--connect ENDPOINT ...] [--zenoh-mode peer|router] [--pacing realtime|lockstep] [--speedup X]
               [--duration S] [--mcap FILE] [--wait-autopilots N] [--wait-relays] [--wait-timeout S]
 
 Every payload travels in the typed envelope application/protobuf;usv.v1.<Message> (zenoh encoding,
@@ -28,6 +28,9 @@ Pacing: realtime (deadline t0 + k h / speedup, overruns counted, no catch-up bur
 vessel has answered that state's tick, or lockstep_timeout; then the tick proceeds with the held
 commands: never a deadlock). Waiting for the relays too makes a lockstep swarm deterministic: the
 leader telemetry a relay sends for tick k has left before any follower sees tick k + 1.
+Across hosts (README, "Beyond one machine"): --zenoh tcp/0.0.0.0:7447 --zenoh-mode router makes
+the plant's own session zenoh's router (in process), and each boat's autopilot connects to
+tcp/<plant-host>:7447.
 SIGINT/SIGTERM: the MCAP is closed with its index, zenoh closed, exit 0.
 Exit codes: 0 clean stop, 2 bad arguments or scenario, or a busy zenoh port (one line, no traceback).
 """
@@ -66,7 +69,7 @@ class PlantProcess:
         self.stop = threading.Event()
         self.inbox: deque[tuple[str, bytes]] = deque()
         self.wake = threading.Event()
-        self.session = open_session([args.zenoh], args.connect, args.zenoh_namespace)
+        self.session = open_session([args.zenoh], args.connect, args.zenoh_namespace, args.zenoh_mode)
         self.tokens = [self.session.liveliness().declare_token(f"usv/{vid}/alive/plant")
                        for vid in self.core.kinematic_ids + self.core.ids]
         self.state_pubs = {vid: self.session.declare_publisher(f"usv/{vid}/state",
@@ -282,6 +285,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--zenoh", default=DEFAULT_ENDPOINT, help=f"endpoint to listen on (default {DEFAULT_ENDPOINT})")
     ap.add_argument("--connect", action="append", default=[], help="zenoh endpoint to connect to (repeatable)")
+    ap.add_argument("--zenoh-mode", choices=("peer", "router"), default="peer",
+                    help="peer (one host) or router: the plant host's session routes for the boats of a swarm "
+                         "across hosts (listen on a reachable address, e.g. --zenoh tcp/0.0.0.0:7447)")
     ap.add_argument("--zenoh-namespace", default=None, metavar="NS",
                     help="zenoh namespace: a prefix on every key (usv-swarm -I N: usv-i<N>)")
     ap.add_argument("--pacing", choices=("realtime", "lockstep"), default="realtime")
