@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -65,22 +66,28 @@ def test_one_run_jobs_and_the_files_they_write_come_back_from_the_workers(tmp_pa
     assert (tmp_path / "run" / "a" / "metrics.json").read_text() == (tmp_path / "local" / "metrics.json").read_text()
 
 
-@pytest.mark.parametrize("address, words", [
-    ("localhost:8786", "is not like tcp://HOST:8786"),
-    ("tcp://127.0.0.1:99999", "is not like tcp://HOST:8786"),
-    (None, "no dask scheduler answered"),  # a free port: nobody listens there
-])
-def test_a_bad_scheduler_is_one_line_and_exit_2(tmp_path, address, words):
-    address = address or f"tcp://127.0.0.1:{free_port()}"
-    for cmd in (["robustness", "--quick"], ["reproduce", "--quick"]):
-        p = subprocess.run([cli("usv-sim"), *cmd, "--out", str(tmp_path), "--scheduler", address],
+@pytest.mark.parametrize("address", ["localhost:8786", "tcp://127.0.0.1:99999", "tcp://a b:1", "http://h:8786"])
+def test_a_malformed_scheduler_address_is_argparse_one_line_and_exit_2(address, capsys):
+    from sitl_plant.study.cli import build_parser
+
+    for cmd in ("robustness", "reproduce"):
+        with pytest.raises(SystemExit) as exc:
+            build_parser().parse_args([cmd, "--out", "x", "--scheduler", address])
+        err = capsys.readouterr().err.strip()
+        assert exc.value.code == 2 and len(err.splitlines()) == 1, err
+        assert err.startswith(f"usv-sim {cmd}: error: argument --scheduler") and "is not like tcp://HOST:8786" in err
+
+
+def test_a_scheduler_nobody_answers_is_one_line_and_exit_2(tmp_path):
+    address = f"tcp://127.0.0.1:{free_port()}"  # nobody listens there
+    for cmd in ("robustness", "reproduce"):
+        t0 = time.monotonic()
+        p = subprocess.run([cli("usv-sim"), cmd, "--quick", "--out", str(tmp_path), "--scheduler", address],
                            capture_output=True, text=True, timeout=60)
-        assert p.returncode == 2, p.stderr[-2000:]
-        lines = p.stderr.strip().splitlines()
-        assert words in lines[-1] and "Traceback" not in p.stderr, p.stderr
-        assert lines[-1].startswith(f"usv-sim {cmd[0]}: error:" if "like" in words else "usv-sim: error:")
-        if "like" not in words:
-            break  # the unreachable case waits for the connect timeout: once is enough
+        assert p.returncode == 2 and "Traceback" not in p.stderr, p.stderr
+        assert p.stderr.strip().splitlines()[-1] == f"usv-sim: error: --scheduler {address}: cannot connect " \
+                                                      "(Connection refused)", p.stderr
+        assert time.monotonic() - t0 < 15, "said at once, not after the client's retries"
 
 
 def test_dask_is_not_imported_without_scheduler():

@@ -56,6 +56,8 @@ def two_hosts():
     finally:
         for ns in made:  # deleting a namespace deletes its end of the veth, and so the pair
             _ip("netns", "del", ns, check=False)
+        if made and _ip("link", "show", f"va{tag}", check=False).returncode == 0:  # a pair never moved
+            _ip("link", "del", f"va{tag}", check=False)
 
 
 def _in(ns: str, *argv: str) -> subprocess.Popen:

@@ -149,10 +149,17 @@ def scheduler_address(text: str) -> str:
 def connect(address: str):
     """A dask.distributed Client of the scheduler at address; none answering within
     CONNECT_TIMEOUT_S is a UserMistake (one line, exit 2), a missing dask the dist extra's line."""
+    import socket
+
     from autopilot.console_script import UserMistake
 
     from distributed import Client  # ModuleNotFoundError: console_script names the dist extra
 
+    m = SCHEDULER_FORM.match(address)
+    try:  # a refused port or an unknown host is said at once (the Client would retry until its timeout)
+        socket.create_connection((m.group(2).strip("[]"), int(m.group(3))), timeout=CONNECT_TIMEOUT_S).close()
+    except OSError as exc:
+        raise UserMistake(f"--scheduler {address}: cannot connect ({exc.strerror or exc})") from None
     try:
         return Client(address, timeout=f"{CONNECT_TIMEOUT_S}s", set_as_default=False)
     except (OSError, TimeoutError, ValueError) as exc:
