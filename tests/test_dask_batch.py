@@ -46,7 +46,8 @@ def test_a_robustness_study_on_the_cluster_is_the_local_one(tmp_path, scheduler)
 
 
 def test_one_run_jobs_and_the_files_they_write_come_back_from_the_workers(tmp_path, scheduler):
-    from sitl_plant.study.batch_jobs import connect, run_jobs
+    from sitl_plant.study.batch_jobs import run_jobs
+    from sitl_plant.study.cluster import connect
     from sitl_plant.study.runner import Job, run_job
 
     short = ("duration_s=2",)
@@ -91,7 +92,7 @@ def test_a_scheduler_nobody_answers_is_one_line_and_exit_2(tmp_path):
 
 
 def test_dask_is_not_imported_without_scheduler():
-    code = ("import sys; from sitl_plant.study import cli, batch_jobs, robustness, reproduce; "
+    code = ("import sys; from sitl_plant.study import cli, batch_jobs, cluster, robustness, reproduce; "
             "cli.build_parser().parse_args(['robustness', '--out', 'x']); "
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('dask', 'distributed')))")
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, cwd=ROOT)

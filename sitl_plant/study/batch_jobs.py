@@ -11,25 +11,20 @@ explicitly: a job that writes files (out_dir: time series and figures), a group 
 vectorized (batch_sim.fallback_reason: none today); the counts and the reasons go to stderr.
 ``engine="one-run"`` runs every job one at a time (the old path, kept for comparison).
 
-The tasks run on local worker processes, or, given a ``dask.distributed`` client (``connect``:
-``usv-sim reproduce|robustness --scheduler tcp://HOST:8786``), on a Dask cluster's workers: the
-same plan, the same tasks, the results put back in job order, so the metrics are those of the
-local path. A job that writes files writes them in a temporary folder on its worker, and they come
-back with its metrics and are written under its out_dir here (a worker on another host has no
-DIR). dask is imported only by ``connect``; every host's workers need this project installed.
+The tasks run on local worker processes, or, given a ``dask.distributed`` client
+(``usv-sim reproduce|robustness --scheduler tcp://HOST:8786``), on a Dask cluster's workers
+(cluster.py): the same plan, the same tasks, the results put back in job order, so the metrics
+are those of the local path.
 """
 
 from __future__ import annotations
 
 import math
-import re
 import sys
-import tempfile
 import time
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, replace
-from pathlib import Path
+from dataclasses import dataclass
 
 from autopilot.control.params import PARAMS_BY_NAME
 
@@ -116,62 +111,6 @@ def run_task(task: Task) -> list[dict]:
     return out
 
 
-def run_task_shipping_files(task: Task) -> tuple[list[dict], list[tuple[str, str, bytes]]]:
-    """run_task on a cluster worker: what its jobs write goes to a temporary folder there and comes
-    back as (out_dir, relative path, bytes), for ``run_jobs`` to write where the job asked."""
-    if not any(j.out_dir for j in task.jobs):
-        return run_task(task), []
-    files = []
-    with tempfile.TemporaryDirectory(prefix="usv-sim-job-") as tmp:
-        jobs = tuple(replace(j, out_dir=f"{tmp}/{k}") if j.out_dir else j for k, j in enumerate(task.jobs))
-        metrics = run_task(replace(task, jobs=jobs))
-        for orig, moved in zip(task.jobs, jobs):
-            if orig.out_dir:
-                files += [(orig.out_dir, f.relative_to(moved.out_dir).as_posix(), f.read_bytes())
-                          for f in sorted(Path(moved.out_dir).rglob("*")) if f.is_file()]
-    return metrics, files
-
-
-SCHEDULER_FORM = re.compile(r"^(tcp|tls)://(\[[0-9a-fA-F:.]+\]|[^\s/:\[\]]+):([0-9]{1,5})$")
-CONNECT_TIMEOUT_S = 10
-
-
-def scheduler_address(text: str) -> str:
-    """An argparse ``type=`` for --scheduler: tcp://HOST:PORT or tls://HOST:PORT (port 1..65535)."""
-    import argparse
-
-    m = SCHEDULER_FORM.match(text)
-    if not m or not 1 <= int(m.group(3)) <= 65535:
-        raise argparse.ArgumentTypeError(f"{text!r} is not like tcp://HOST:8786 (a dask scheduler's address)")
-    return text
-
-
-def connect(address: str):
-    """A dask.distributed Client of the scheduler at address; none answering within
-    CONNECT_TIMEOUT_S is a UserMistake (one line, exit 2), a missing dask the dist extra's line."""
-    import socket
-
-    from autopilot.console_script import UserMistake
-
-    from distributed import Client  # ModuleNotFoundError: console_script names the dist extra
-
-    m = SCHEDULER_FORM.match(address)
-    try:  # a refused port or an unknown host is said at once (the Client would retry until its timeout)
-        socket.create_connection((m.group(2).strip("[]"), int(m.group(3))), timeout=CONNECT_TIMEOUT_S).close()
-    except OSError as exc:
-        raise UserMistake(f"--scheduler {address}: cannot connect ({exc.strerror or exc})") from None
-    try:
-        return Client(address, timeout=f"{CONNECT_TIMEOUT_S}s", set_as_default=False)
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise UserMistake(f"--scheduler {address}: no dask scheduler answered within {CONNECT_TIMEOUT_S} s "
-                          f"({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})") from None
-
-
-def cluster_threads(client) -> int:
-    """The cluster's worker threads (the number of tasks it runs at once), at least 1."""
-    return max(1, sum(client.nthreads().values()))
-
-
 def run_jobs(jobs: list[Job], workers: int, label: str, engine: str = "batch",
              min_runs: int = MIN_BATCH_RUNS, client=None) -> list[dict]:
     """Every job's metrics in job order, on ``workers`` processes (or the tasks planned for
@@ -184,7 +123,10 @@ def run_jobs(jobs: list[Job], workers: int, label: str, engine: str = "batch",
                      + "".join(f"\n  one-run: {n} ({reason})" for reason, n in why.items()) + "\n")
     results: list = [None] * len(jobs)
     t0, done = time.time(), 0
-    for task, metrics in (_on_cluster(client, tasks) if client is not None else _on_processes(workers, tasks)):
+    if client is not None:
+        from .cluster import run_on_cluster
+
+    for task, metrics in (run_on_cluster(client, tasks, run_task) if client is not None else _on_processes(workers, tasks)):
         for k, m in zip(task.indices, metrics):
             results[k] = m
         done += len(task.indices)
@@ -200,22 +142,3 @@ def _on_processes(workers: int, tasks: list[Task]):
         futs = {pool.submit(run_task, t): t for t in tasks}
         for fut in as_completed(futs):
             yield futs[fut], fut.result()
-
-
-def _on_cluster(client, tasks: list[Task]):
-    """(task, its metrics) as each finishes on the dask cluster; files written where asked."""
-    from distributed import as_completed as dask_completed
-
-    # pure=False: two equal tasks are still two runs (a key each, named for the dashboard)
-    futs = {client.submit(run_task_shipping_files, t, pure=False, key=f"usv-sim-task-{i}-{time.time_ns()}"): t
-            for i, t in enumerate(tasks)}
-    try:
-        for fut in dask_completed(list(futs), loop=client.loop):  # this client, not a default one
-            metrics, files = fut.result()
-            for out_dir, rel, data in files:
-                path = Path(out_dir) / rel
-                path.parent.mkdir(parents=True, exist_ok=True)
-                path.write_bytes(data)
-            yield futs[fut], metrics
-    finally:
-        client.cancel(list(futs))

@@ -95,7 +95,7 @@ def _engine_flag(ap) -> None:
     ap.add_argument("--engine", choices=("batch", "one-run"), default="batch",
                     help="batch: runs that share a scenario integrate together (sitl_plant/study/batch_jobs.py; "
                          "runs that cannot are named on stderr); one-run: every run alone")
-    from .batch_jobs import scheduler_address  # no dask: that is imported only when the flag is given
+    from .cluster import scheduler_address  # no dask: that is imported only when the flag is given
 
     ap.add_argument("--scheduler", type=scheduler_address, default=None, metavar="tcp://HOST:8786",
                     help="run the batches and runs on this dask.distributed scheduler's workers (the dist "

@@ -14,7 +14,8 @@ import sys
 import time
 from pathlib import Path
 
-from .batch_jobs import cluster_threads, connect, run_jobs
+from .batch_jobs import run_jobs
+from .cluster import cluster_threads, connect
 from .plan import make_plan
 from .report import write_report
 from .runner import clean_json

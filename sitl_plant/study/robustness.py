@@ -17,7 +17,8 @@ import sys
 import time
 from pathlib import Path
 
-from .batch_jobs import cluster_threads, connect, run_jobs
+from .batch_jobs import run_jobs
+from .cluster import cluster_threads, connect
 from .plan import QUICK_DURATION_S, SCENARIOS, _random_pose
 from .robustness_cells import CELLS, CELLS_BY_NAME, LAWS
 from .runner import Job, clean_json
