@@ -10,6 +10,11 @@ explicitly: a job that writes files (out_dir: time series and figures), a group 
 ``MIN_BATCH_RUNS``, and a group whose scenario needs a feature the batch engine has not
 vectorized (batch_sim.fallback_reason: none today); the counts and the reasons go to stderr.
 ``engine="one-run"`` runs every job one at a time (the old path, kept for comparison).
+
+The tasks run on local worker processes, or, given a ``dask.distributed`` client
+(``usv-sim reproduce|robustness --scheduler tcp://HOST:8786``), on a Dask cluster's workers
+(cluster.py): the same plan, the same tasks, the results put back in job order, so the metrics
+are those of the local path.
 """
 
 from __future__ import annotations
@@ -107,22 +112,33 @@ def run_task(task: Task) -> list[dict]:
 
 
 def run_jobs(jobs: list[Job], workers: int, label: str, engine: str = "batch",
-             min_runs: int = MIN_BATCH_RUNS) -> list[dict]:
-    """Every job's metrics in job order, on ``workers`` processes, with a progress line."""
+             min_runs: int = MIN_BATCH_RUNS, client=None) -> list[dict]:
+    """Every job's metrics in job order, on ``workers`` processes (or the tasks planned for
+    ``workers`` on a dask ``client``'s cluster), with a progress line."""
     tasks, why = plan_tasks(jobs, workers, engine=engine, min_runs=min_runs)
     batched = sum(len(t.jobs) for t in tasks if t.batched)
     sys.stderr.write(f"{label}: {batched} runs in {sum(t.batched for t in tasks)} batch(es), "
                      f"{len(jobs) - batched} on the one-run path"
+                     + (f", on the dask cluster at {client.scheduler.address}" if client is not None else "")
                      + "".join(f"\n  one-run: {n} ({reason})" for reason, n in why.items()) + "\n")
     results: list = [None] * len(jobs)
     t0, done = time.time(), 0
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        futs = {pool.submit(run_task, t): t for t in tasks}
-        for fut in as_completed(futs):
-            for k, metrics in zip(futs[fut].indices, fut.result()):
-                results[k] = metrics
-            done += len(futs[fut].indices)
-            _progress(done, len(jobs), t0, label)
+    if client is not None:
+        from .cluster import run_on_cluster
+
+    for task, metrics in (run_on_cluster(client, tasks, run_task) if client is not None else _on_processes(workers, tasks)):
+        for k, m in zip(task.indices, metrics):
+            results[k] = m
+        done += len(task.indices)
+        _progress(done, len(jobs), t0, label)
     if sys.stderr.isatty():
         sys.stderr.write("\n")
     return results
+
+
+def _on_processes(workers: int, tasks: list[Task]):
+    """(task, its metrics) as each finishes on a local process pool."""
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futs = {pool.submit(run_task, t): t for t in tasks}
+        for fut in as_completed(futs):
+            yield futs[fut], fut.result()
