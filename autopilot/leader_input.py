@@ -17,7 +17,7 @@ counted in the vehicle's ``rejected_input`` and by reason (``leader_fields``, ``
 disagreement are announced once each (``take_notices()``: the role sends them as STATUSTEXT).
 FOLL_SYSID changes start a new tracker (the old vessel's fixes are forgotten; setting it again to
 the same vessel is the operator's way to accept a leader that reappeared far away);
-FS_LEAD_TMO_S changes the tracker's timeout.
+FS_LEAD_TMO_S changes the tracker's timeout, LEAD_EXTRAP_S / LEAD_FADE_S its extrapolation.
 """
 
 from __future__ import annotations
@@ -64,7 +64,8 @@ class LeaderInput:
 
     def _new_tracker(self) -> LeaderTracker:
         return LeaderTracker(self._origin, timeout_s=self._store.get("FS_LEAD_TMO_S"),
-                             max_extrapolation_s=self._store.get("LEAD_EXTRAP_S"), gate=LeaderGate(self._gate_limits()))
+                             max_extrapolation_s=self._store.get("LEAD_EXTRAP_S"), gate=LeaderGate(self._gate_limits()),
+                             fade_s=self._store.get("LEAD_FADE_S"))
 
     def _gate_limits(self) -> GateLimits:
         return GateLimits(*(self._store.get(n) for n in GATE_PARAMS))
@@ -164,6 +165,8 @@ class LeaderInput:
                 self.tracker.timeout_s = self._store.get("FS_LEAD_TMO_S")
             elif name == "LEAD_EXTRAP_S":
                 self.tracker.max_extrapolation_s = self._store.get("LEAD_EXTRAP_S")
+            elif name == "LEAD_FADE_S":
+                self.tracker.fade_s = self._store.get("LEAD_FADE_S")
             if name in GATE_PARAMS:
                 self.tracker.gate.limits = self._gate_limits()
             if name == "FOLL_SYSID":  # a different vessel: forget the old one's fixes

@@ -8,8 +8,16 @@ Output: ``estimate(now_s) -> VesselState | None`` (STYLE.md 8: None when the dat
 
 Yaw rate: ATTITUDE.yawspeed when fresh, else the heading change between the last two position
 messages divided by their time difference (wrapped), low-passed with ``r_filter_tau_s``.
-Extrapolation: constant speed and turn rate (a circular arc) from the last message, at most
-``max_extrapolation_s`` ahead; leader messages typically arrive at 5-10 Hz against a 50 Hz loop.
+Extrapolation: constant speed and turn rate (a circular arc) from the last message, for
+``max_extrapolation_s`` (LEAD_EXTRAP_S); leader messages typically arrive at 5-10 Hz against a 50 Hz
+loop. Beyond that horizon the motion fades with ``fade_s`` (LEAD_FADE_S): the estimate goes on
+along the same arc (same curvature r/u) with its speed and turn rate scaled by exp(-s/fade_s),
+s = time past the horizon, so it covers fade_s (1 - exp(-s/fade_s)) more seconds of the arc and
+its velocity always matches its motion. fade_s = inf is dead reckoning until the leader is lost
+(``timeout_s``, FS_LEAD_TMO_S); fade_s = 0 stops the estimate at the horizon. (Before LEAD_FADE_S
+the estimate froze at the horizon but kept reporting the leader's speed: over a Gilbert-Elliott
+burst longer than the horizon the slot stood still while its feed-forward ran on, and the
+follower fell up to 2 m/s x the overrun behind it.)
 Smoothing: a new fix within ``smooth_window_m`` of the arc predicted from the previous one only
 moves the estimate by ``smooth_gain`` of the difference (an alpha filter), so the 1e-7 deg
 (~1 cm) quantisation of lat/lon does not reach the controller as a step every message; a larger
@@ -45,7 +53,7 @@ class LeaderFix:
 class LeaderTracker:
     def __init__(self, origin: GeoOrigin, timeout_s: float = 1.0, max_extrapolation_s: float = 0.5,
                  attitude_timeout_s: float = 0.5, r_filter_tau_s: float = 0.5, smooth_window_m: float = 0.1,
-                 smooth_gain: float = 0.05, gate: LeaderGate | None = None) -> None:
+                 smooth_gain: float = 0.05, gate: LeaderGate | None = None, fade_s: float = math.inf) -> None:
         self.gate = gate
         self.last_rejection: Rejection | None = None  # why the last rejected fix was rejected
         self.smooth_window_m = smooth_window_m
@@ -53,6 +61,7 @@ class LeaderTracker:
         self.origin = origin
         self.timeout_s = timeout_s
         self.max_extrapolation_s = max_extrapolation_s
+        self.fade_s = fade_s
         self.attitude_timeout_s = attitude_timeout_s
         self.r_filter_tau_s = r_filter_tau_s
         self.fix: LeaderFix | None = None
@@ -123,7 +132,7 @@ class LeaderTracker:
             return None
         if self.gate is not None and self.gate.disagreeing(now_s):
             return None
-        return self._extrapolate(f, now_s, self.max_extrapolation_s, self.yaw_rate(now_s))
+        return self._extrapolate(f, now_s, self.max_extrapolation_s, self.yaw_rate(now_s), self.fade_s)
 
     def last_motion(self, now_s: float) -> VesselState | None:
         """The failsafe "continue on last leader motion": the last accepted fix extrapolated
@@ -133,8 +142,11 @@ class LeaderTracker:
         return None if f is None else self._extrapolate(f, now_s, math.inf, self.yaw_rate(f.rx_time_s))
 
     @staticmethod
-    def _extrapolate(f: LeaderFix, now_s: float, horizon_s: float, r: float) -> VesselState:
+    def _extrapolate(f: LeaderFix, now_s: float, horizon_s: float, r: float, fade_s: float = math.inf) -> VesselState:
         dt = min(max(now_s - f.rx_time_s, 0.0), horizon_s)
+        scale = 1.0
+        if now_s - f.rx_time_s > horizon_s:
+            dt, scale = faded(now_s - f.rx_time_s, horizon_s, fade_s)
         # exact integration of constant body velocity (u, v) and turn rate r over dt
         dpsi = r * dt
         if abs(dpsi) < 1e-9:
@@ -144,5 +156,21 @@ class LeaderTracker:
             bx = (f.u_ms * sa - f.v_ms * (1.0 - ca)) / r
             by = (f.u_ms * (1.0 - ca) + f.v_ms * sa) / r
         c, s = math.cos(f.psi_rad), math.sin(f.psi_rad)
+        if scale == 1.0:
+            return VesselState(f.x_m + c * bx - s * by, f.y_m + s * bx + c * by, wrap_pi(f.psi_rad + dpsi),
+                               f.u_ms, f.v_ms, r)
         return VesselState(f.x_m + c * bx - s * by, f.y_m + s * bx + c * by, wrap_pi(f.psi_rad + dpsi),
-                           f.u_ms, f.v_ms, r)
+                           f.u_ms * scale, f.v_ms * scale, r * scale)
+
+
+def faded(age_s: float, horizon_s: float, fade_s: float) -> tuple[float, float]:
+    """Past the horizon (age_s > horizon_s): (the arc time the estimate has covered, the factor on
+    its speed and turn rate). Speed u e^(-s/T) along a fixed arc, s = age - horizon: the arc time
+    is horizon + T (1 - e^(-s/T)) (the integral of e^(-s/T)), the factor e^(-s/T); T = inf keeps
+    the motion (dead reckoning), T = 0 stops at the horizon."""
+    if fade_s == math.inf:
+        return age_s, 1.0
+    if fade_s <= 0.0:
+        return horizon_s, 0.0
+    e = math.exp(-(age_s - horizon_s) / fade_s)
+    return horizon_s + fade_s * (1.0 - e), e

@@ -193,3 +193,28 @@ def test_corrupt_or_bad_file_keeps_defaults_with_messages(tmp_path):
     s = ParamStore(path)
     assert s.get("K2") == 2.0 and s.get("FORM_DIST_M") == 5.0
     assert any("FORM_DIST_M" in e for e in s.load_errors) and any("BOGUS" in e for e in s.load_errors)
+
+
+def test_extrapolation_past_the_horizon_keeps_the_leader_moving():
+    """A Gilbert-Elliott burst longer than LEAD_EXTRAP_S: the estimate dead-reckons on
+    (LEAD_FADE_S = inf) instead of freezing at the horizon while reporting the leader's speed
+    (which left the slot 2 m/s x the overrun behind: the link-gnss failures); a finite fade
+    slows it along the same arc with a velocity that matches its motion; 0 stops it there."""
+    path = Circle(0.0, 0.0, 0.3, 2.0, 30.0, 1)
+    x, y, psi, u, v, r = path.state(0.0)
+    tr = LeaderTracker(ORIGIN, timeout_s=math.inf, max_extrapolation_s=3.0)
+    _gpi(tr, 0.0, x, y, psi, u)
+    tr.on_attitude(0.0, r)
+    tr.attitude_timeout_s = math.inf
+    est, ex = tr.estimate(5.5), path.state(5.5)  # 10 messages lost at 2 Hz
+    assert math.hypot(est.x_m - ex[0], est.y_m - ex[1]) < 0.05
+    assert (est.u_ms, est.r_rads) == pytest.approx((u, r), abs=0.01)
+    tr.fade_s = 2.0
+    a, b = tr.estimate(5.5), tr.estimate(5.5 + 1e-4)
+    speed = math.hypot(b.x_m - a.x_m, b.y_m - a.y_m) / 1e-4
+    assert speed == pytest.approx(a.u_ms, rel=1e-3) and a.u_ms == pytest.approx(tr.fix.u_ms * math.exp(-2.5 / 2.0), rel=1e-12)
+    at3 = path.state(3.0 + 2.0 * (1.0 - math.exp(-1.25)))  # the same arc, 3 s + T(1 - e^(-s/T)) along it
+    assert math.hypot(a.x_m - at3[0], a.y_m - at3[1]) < 0.05
+    tr.fade_s = 0.0
+    h, late = tr.estimate(3.0), tr.estimate(9.0)
+    assert (late.x_m, late.y_m) == pytest.approx((h.x_m, h.y_m)) and late.u_ms == late.r_rads == 0.0

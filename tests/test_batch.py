@@ -157,3 +157,16 @@ def test_a_robustness_plan_through_the_batch_engine_gives_the_one_run_metrics(ca
     assert "16 runs in" in capsys.readouterr().err
     for job, mb in zip(jobs, batched):
         _same_metrics(run_job(dataclasses.replace(job, out_dir=None)), mb, job.tag["cell"])
+
+
+def test_leader_estimate_past_the_horizon_equals_the_one_run_path():
+    """The leader link at gnss grade with a horizon (LEAD_EXTRAP_S 0.5 s) that every loss
+    overruns: LEAD_FADE_S inf (dead reckoning), a finite fade and 0 (stop) in one batch."""
+    from sitl_plant.study.robustness_cells import CELLS_BY_NAME
+
+    rng = random.Random(11)
+    _assert_runs_equal([resolve("paper-circle", "practical", [*CELLS_BY_NAME["link-gnss"].sets, *_random_pose("paper-circle", rng),
+                                                               "duration_s=12", "controller.lead_extrap_s=0.5",
+                                                               f"controller.lead_fade_s={fade}",
+                                                               f"impairments.leader_link.seed={300 + p}"])
+                        for p, fade in enumerate(("inf", 2.0, 0.0))])

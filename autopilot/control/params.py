@@ -212,6 +212,7 @@ PARAM_TABLE: tuple[ParamSpec, ...] = (
     _f("YR_PHI", 0.02, "rad/s", 1e-6, 10.0, "yaw-rate boundary-layer width (used when SW_FN = sat)"),
     # --- the leader estimate (autopilot/leader_tracker.py, as leader_input.py feeds it) -----
     _f("LEAD_EXTRAP_S", 0.5, "s", 0.0, 10.0, "leader estimate: extrapolate the last fix at most this far (set above the leader's message period plus a loss burst)"),
+    _f("LEAD_FADE_S", INF, "s", 0.0, INF, "leader estimate: beyond LEAD_EXTRAP_S its speed and turn rate fade as exp(-t/this) along the predicted arc (inf: dead reckoning until FS_LEAD_TMO_S; 0: stop at the horizon)"),
     _f("LEAD_LATENCY_S", 0.0, "s", 0.0, 5.0, "leader estimate: known link latency; a fix is taken as this much older than its arrival (real time)"),
     # --- onboard navigation filter (autopilot/navigation.py) --------------------------------
     _i("NAV_ENABLE", 0, "", 0, 1, "1: the controller gets the navigation filter's estimate, not the raw own-state fixes"),

@@ -285,6 +285,9 @@
         <field name="Range">0 10</field>
         <field name="Units">s</field>
       </param>
+      <param humanName="leader estimate" name="LEAD_FADE_S" documentation="leader estimate: beyond LEAD_EXTRAP_S its speed and turn rate fade as exp(-t/this) along the predicted arc (inf: dead reckoning until FS_LEAD_TMO_S; 0: stop at the horizon). Default inf" user="Standard">
+        <field name="Units">s</field>
+      </param>
       <param humanName="leader estimate" name="LEAD_LATENCY_S" documentation="leader estimate: known link latency; a fix is taken as this much older than its arrival (real time). Default 0" user="Standard">
         <field name="Range">0 5</field>
         <field name="Units">s</field>

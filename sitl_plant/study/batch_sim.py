@@ -186,6 +186,8 @@ def _leader_feeds(scns: list[Scenario], params) -> list[LeaderFeed]:
     origin = GeoOrigin(ref.plant["origin_lat_deg"], ref.plant["origin_lon_deg"])
     extrap = np.broadcast_to(params.lead_extrap_s, (params.n_lanes,))
     latency = np.broadcast_to(params.lead_latency_s, (params.n_lanes,))
-    return [LeaderFeed(s.impairments.leader_link, i, origin, s.leader_path, float(extrap[j]), float(latency[j]))
+    fade = np.broadcast_to(params.lead_fade_s, (params.n_lanes,))
+    return [LeaderFeed(s.impairments.leader_link, i, origin, s.leader_path, float(extrap[j]), float(latency[j]),
+                       float(fade[j]))
             for j, (s, i) in enumerate((s, i) for s in scns for i in range(len(s.followers)))]
 

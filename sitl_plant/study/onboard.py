@@ -6,7 +6,8 @@ sends GLOBAL_POSITION_INT (+ ATTITUDE yawspeed) at ``rate_hz``, quantised as MAV
 (1e-7 deg, cm/s, cdeg); ``radio.LeaderLink`` drops messages in bursts and delays the rest by
 ``latency_s``; the autopilot's own ``LeaderTracker`` (same class, fed as
 ``autopilot.leader_input`` feeds it in real time: a fix taken as LEAD_LATENCY_S older than its
-arrival, extrapolated at most LEAD_EXTRAP_S) turns the arrivals into an estimate at the tick.
+arrival, extrapolated LEAD_EXTRAP_S and faded by LEAD_FADE_S beyond) turns the arrivals into an
+estimate at the tick.
 The simulator has no failsafe: between fixes the estimate stays extrapolated instead of
 switching to HOLD after FS_LEAD_TMO_S.
 """
@@ -21,21 +22,21 @@ import numpy as np
 from autopilot.control import VesselState
 from autopilot.control.batch_math import wrap_pi as wrap_pi_array
 from autopilot.geodesy import GeoOrigin
-from autopilot.leader_tracker import LeaderTracker
+from autopilot.leader_tracker import LeaderTracker, faded
 
 from sitl_plant.impairments import LeaderLinkImpairment
 from sitl_plant.physics.radio import LeaderLink
 
 class LeaderFeed:
     def __init__(self, cfg: LeaderLinkImpairment, follower_index: int, origin: GeoOrigin, leader_path,
-                 extrapolation_s: float, latency_s: float) -> None:
-        """extrapolation_s, latency_s: the autopilot's LEAD_EXTRAP_S and LEAD_LATENCY_S."""
+                 extrapolation_s: float, latency_s: float, fade_s: float = math.inf) -> None:
+        """extrapolation_s, latency_s, fade_s: the autopilot's LEAD_EXTRAP_S, LEAD_LATENCY_S, LEAD_FADE_S."""
         self.cfg = cfg
         self.link = LeaderLink(cfg, follower_index) if cfg.enabled else None
         self.origin = origin
         self.path = leader_path
         self.latency_s = latency_s
-        self.tracker = LeaderTracker(origin, timeout_s=math.inf, max_extrapolation_s=extrapolation_s)
+        self.tracker = LeaderTracker(origin, timeout_s=math.inf, max_extrapolation_s=extrapolation_s, fade_s=fade_s)
         self._next_send = 0
         self._in_flight: list[tuple[float, int, tuple]] = []  # (arrival time, n, message fields)
         self.delivered = 0
@@ -91,6 +92,7 @@ class BatchLeaderFeeds:
         self.fix = np.zeros((6, n))  # rx_time_s, x, y, psi, u, v of each lane's last fix
         self.yaw = np.array([[-np.inf] * n, [0.0] * n, [0.0] * n])  # ATTITUDE rx time, yawspeed; r_est
         self.horizon_s = np.array([f.tracker.max_extrapolation_s for f in feeds])
+        self.fade_s = [f.tracker.fade_s for f in feeds]
         self.att_timeout_s = np.array([f.tracker.attitude_timeout_s for f in feeds])
         self._next_s = -math.inf
         sent: dict[float, tuple] = {}  # every lane's leader sends the same message at the same time
@@ -132,6 +134,12 @@ class BatchLeaderFeeds:
         d = now_s - rx
         d = np.where(0.0 > d, 0.0, d)  # max(now - rx, 0.0)
         dt = np.where(self.horizon_s < d, self.horizon_s, d)  # min(., horizon)
+        scale = None
+        past = np.nonzero(self.has_fix & (now_s - rx > self.horizon_s))[0]
+        if len(past):  # a few lanes in a loss burst: LeaderTracker.faded per lane (math.exp's bits)
+            scale = np.ones_like(dt)
+            for j in past:
+                dt[j], scale[j] = faded(now_s - rx[j], self.horizon_s[j], self.fade_s[j])
         dpsi = r * dt
         with np.errstate(divide="ignore", invalid="ignore"):
             sa, ca = np.sin(dpsi), np.cos(dpsi)
@@ -139,5 +147,7 @@ class BatchLeaderFeeds:
             bx = np.where(small, u * dt, (u * sa - v * (1.0 - ca)) / r)
             by = np.where(small, v * dt, (u * (1.0 - ca) + v * sa) / r)
         c, s = np.cos(fpsi), np.sin(fpsi)
+        if scale is not None:
+            u, v, r = u * scale, v * scale, r * scale  # the faded motion (1.0 elsewhere: same bits)
         est = (fx + c * bx - s * by, fy + s * bx + c * by, wrap_pi_array(fpsi + dpsi), u, v, r)
         return tuple(np.where(self.has_fix, e, t) for e, t in zip(est, truth))

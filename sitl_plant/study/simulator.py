@@ -91,7 +91,8 @@ class _Run:
         self.sensor.record(self.x)
         self.thrusters = Thrusters(imp.thrusters, n, scn.physics_step_s)
         origin = GeoOrigin(scn.plant["origin_lat_deg"], scn.plant["origin_lon_deg"])
-        self.feeds = [LeaderFeed(imp.leader_link, i, origin, scn.leader_path, params.lead_extrap_s, params.lead_latency_s)
+        self.feeds = [LeaderFeed(imp.leader_link, i, origin, scn.leader_path, params.lead_extrap_s, params.lead_latency_s,
+                                 params.lead_fade_s)
                       for i in range(n)]
         self.ticks = int(math.floor(scn.duration_s / scn.control_period_s + 1e-9)) + 1
         self.t_rec = np.full(self.ticks, np.nan)
