@@ -172,3 +172,24 @@ def test_navigation_filter_tracks_a_turn_and_smooths_heading_noise():
             assert math.hypot(est.x_m - x, est.y_m - y) < 0.05
     assert np.std(err_est) < 0.1 * np.std(err_raw)
     assert abs(np.mean(err_est)) < 0.002, "no lag on a steady turn (yaw rate carried in the prediction)"
+
+
+def test_default_navigation_filter_halves_gnss_grade_position_noise():
+    """The default NAV_POS_TAU_S (4 s) against the gnss cell's own-state noise (1 m position, 0.1
+    m/s velocity, 0.02 rad/s yaw rate, white at 50 Hz) on a turn: the position estimate's error
+    std is ~0.05 m (1 s, the old default: ~0.1 m; the slot error of the gnss cell follows it)."""
+    from autopilot.control import ControllerParams
+
+    p = ControllerParams().replace(nav_enable=1)
+    nav = Navigator.from_params(p)
+    dt, n, u, r = 0.02, 6000, 2.0, 0.05
+    rng = np.random.default_rng(4)
+    err = []
+    for k in range(n):
+        psi = r * k * dt
+        x, y = u / r * math.sin(psi), u / r * (1 - math.cos(psi))
+        w = rng.standard_normal(6)
+        est = nav.update(dt, VesselState(x + w[0], y + w[1], psi + 0.035 * w[2], u + 0.1 * w[3], 0.1 * w[4], r + 0.02 * w[5]))
+        if k > 1000:
+            err += [est.x_m - x, est.y_m - y]
+    assert p.nav_pos_tau_s == 4.0 and np.std(err) < 0.07, np.std(err)

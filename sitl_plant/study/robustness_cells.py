@@ -32,7 +32,10 @@ def _own(sigma_m, hdg_deg, r_sigma, v_sigma, latency_s, walk=0.0, nav=False):
 
 def _link(rate_hz, loss, latency_s):
     """The link, and onboard: its latency known (LEAD_LATENCY_S), extrapolation over 6 periods
-    (a Gilbert-Elliott burst of 5+ losses is not rare at 20 %)."""
+    (a Gilbert-Elliott burst of 5+ losses is not rare at 20 %), and past that horizon the default
+    LEAD_FADE_S = inf: dead reckoning on (longer bursts happen: at 2 Hz a follower's 80 s has 6+
+    lost messages in a row in 32 of the 50 seeded runs, 10+ in 6, up to 13; frozen at the horizon
+    they were the link-gnss failures)."""
     return ["impairments.leader_link.enabled=true", f"impairments.leader_link.rate_hz={rate_hz}",
             f"impairments.leader_link.loss={loss}", f"impairments.leader_link.latency_s={latency_s}",
             f"controller.lead_latency_s={latency_s}", f"controller.lead_extrap_s={max(0.5, 6.0 / rate_hz):g}"]
