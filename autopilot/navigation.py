@@ -17,13 +17,15 @@ that old; the output is the estimate carried forward by that much (constant u, v
 Tuning (README robustness paragraph, ``usv-sim robustness``): τ_ψ = 2 s takes the rtk case's
 5 cm heading-noise error to a few mm; τ_v = 0.2 s, τ_r = 0.1 s keep the yaw-rate loop (bandwidth
 ~1 rad/s) and the lag compensation unaffected (τ_v = 1 s or τ_r = 0.5 s multiply the `gnss` cell's
-error by 3-5). τ_pos = 4 s: at GNSS grade the 1 m position noise, not the 2° heading noise, is
-what reaches the slot (`own-gnss` at 20 poses: 0.107 m; heading noise off 0.105 m, position noise
-off 0.064 m), and the velocity-aided prediction carries the position well over 4 s (position
-noise shrinks by ~sqrt(dt / 2τ)); swept on 10 `gnss` poses per scenario: τ_pos = 1 / 4 / 8 /
-16 s -> RMS median 0.187 / 0.144 / 0.142 / 0.144 m (line), 0.186 / 0.127 / 0.120 / 0.137 m
-(circle); worst lowest at 4 s. Pure (no I/O): the autopilot process
-and the simulator run the same object.
+error by 3-5). τ_pos (default 1 s) trades the fixes' noise against drift of the velocity-aided
+prediction, so it belongs to the sensor grade; the `gnss` cell runs 4 s. There the 1 m position
+noise, not the 2° heading noise, is what reaches the slot (`own-gnss` at 20 poses: 0.107 m;
+heading noise off 0.105 m, position noise off 0.064 m); position noise shrinks by ~sqrt(dt / 2τ);
+swept on 10 `gnss` poses per scenario: τ_pos = 1 / 4 / 8 / 16 s -> RMS median 0.187 / 0.144 /
+0.142 / 0.144 m (line), 0.186 / 0.127 / 0.120 / 0.137 m (circle), worst lowest at 4 s. (As the
+default, 4 s moved the impaired lockstep run, RTK-grade noise, 1.35 cm from its simulation, over
+the 1 cm tests/test_impaired_lockstep.py allows.) Pure (no I/O): the autopilot process and the
+simulator run the same object.
 """
 
 from __future__ import annotations

@@ -174,14 +174,14 @@ def test_navigation_filter_tracks_a_turn_and_smooths_heading_noise():
     assert abs(np.mean(err_est)) < 0.002, "no lag on a steady turn (yaw rate carried in the prediction)"
 
 
-def test_default_navigation_filter_halves_gnss_grade_position_noise():
-    """The default NAV_POS_TAU_S (4 s) against the gnss cell's own-state noise (1 m position, 0.1
-    m/s velocity, 0.02 rad/s yaw rate, white at 50 Hz) on a turn: the position estimate's error
-    std is ~0.05 m (1 s, the old default: ~0.1 m; the slot error of the gnss cell follows it)."""
-    from autopilot.control import ControllerParams
+def test_gnss_cell_navigation_filter_halves_gnss_grade_position_noise():
+    """The `gnss` cell's navigation filter (NAV_POS_TAU_S 4 s) against its own-state noise (1 m
+    position, 0.1 m/s velocity, 0.02 rad/s yaw rate, white at 50 Hz) on a turn: the position
+    estimate's error std is ~0.05 m (the 1 s default: ~0.1 m; the cell's slot error follows it)."""
+    from sitl_plant.study.robustness_cells import CELLS_BY_NAME
 
-    p = ControllerParams().replace(nav_enable=1)
-    nav = Navigator.from_params(p)
+    p = resolve("paper-circle", "practical", list(CELLS_BY_NAME["gnss"].sets)).follower_controller()
+    nav = Navigator.from_params(p.replace(nav_latency_s=0.0))  # fixes on time here
     dt, n, u, r = 0.02, 6000, 2.0, 0.05
     rng = np.random.default_rng(4)
     err = []

@@ -216,7 +216,7 @@ PARAM_TABLE: tuple[ParamSpec, ...] = (
     _f("LEAD_LATENCY_S", 0.0, "s", 0.0, 5.0, "leader estimate: known link latency; a fix is taken as this much older than its arrival (real time)"),
     # --- onboard navigation filter (autopilot/navigation.py) --------------------------------
     _i("NAV_ENABLE", 0, "", 0, 1, "1: the controller gets the navigation filter's estimate, not the raw own-state fixes"),
-    _f("NAV_POS_TAU_S", 4.0, "s", 0.0, 60.0, "navigation filter: position correction time constant (0: raw)"),
+    _f("NAV_POS_TAU_S", 1.0, "s", 0.0, 60.0, "navigation filter: position correction time constant (0: raw)"),
     _f("NAV_HDG_TAU_S", 2.0, "s", 0.0, 60.0, "navigation filter: heading correction time constant (0: raw)"),
     _f("NAV_VEL_TAU_S", 0.2, "s", 0.0, 60.0, "navigation filter: body-velocity smoothing time constant (0: raw)"),
     _f("NAV_RATE_TAU_S", 0.1, "s", 0.0, 60.0, "navigation filter: yaw-rate smoothing time constant (0: raw)"),

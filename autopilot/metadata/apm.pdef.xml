@@ -295,7 +295,7 @@
       <param humanName="1" name="NAV_ENABLE" documentation="1: the controller gets the navigation filter's estimate, not the raw own-state fixes. Default 0" user="Standard">
         <field name="Range">0 1</field>
       </param>
-      <param humanName="navigation filter" name="NAV_POS_TAU_S" documentation="navigation filter: position correction time constant (0: raw). Default 4" user="Standard">
+      <param humanName="navigation filter" name="NAV_POS_TAU_S" documentation="navigation filter: position correction time constant (0: raw). Default 1" user="Standard">
         <field name="Range">0 60</field>
         <field name="Units">s</field>
       </param>

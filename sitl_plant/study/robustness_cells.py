@@ -2,8 +2,9 @@
 
 A cell is a list of ``--set`` overrides on the practical preset: the impairment (the plant side)
 and what a team would configure onboard for it (the autopilot side: lag compensation set to the
-thruster's known lag, the navigation filter for GNSS-grade sensing). ``sigma_m`` is the cell's
-position noise, for the success bound max(0.5 m, 3 sigma).
+thruster's known lag, the navigation filter for GNSS-grade sensing, with NAV_POS_TAU_S = 4 s:
+navigation.py's tuning note). ``sigma_m`` is the cell's position noise, for the success bound
+max(0.5 m, 3 sigma).
 """
 
 from __future__ import annotations
@@ -25,8 +26,8 @@ def _own(sigma_m, hdg_deg, r_sigma, v_sigma, latency_s, walk=0.0, nav=False):
          f"impairments.own_state.heading_sigma_rad={math.radians(hdg_deg):.6g}",
          f"impairments.own_state.yaw_rate_sigma_rads={r_sigma}", f"impairments.own_state.velocity_sigma_ms={v_sigma}",
          f"impairments.own_state.latency_s={latency_s}", f"impairments.own_state.position_walk_m_sqrt_s={walk}"]
-    if nav:
-        s += ["controller.nav_enable=1", f"controller.nav_latency_s={latency_s}"]
+    if nav:  # the filter tuned for the grade: a 4 s position correction (1 s default) against 1 m noise
+        s += ["controller.nav_enable=1", f"controller.nav_latency_s={latency_s}", "controller.nav_pos_tau_s=4"]
     return s
 
 
