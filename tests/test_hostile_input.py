@@ -484,3 +484,12 @@ def test_signing_store_persists_and_survives_a_corrupt_file(tmp_path, caplog):
     with caplog.at_level("WARNING"):
         c = SigningStore(path, now=t0)
     assert "unreadable" in caplog.text and c.streams == {} and c.accept((0, 255, 190), t0 + 1)
+
+
+def test_leader_input_takes_lead_fade_s_from_the_table_and_its_changes(tmp_path):
+    store, _, leader, _, _, vehicle_change = _follower(tmp_path, LEAD_FADE_S=2.0)
+    assert store.get("LEAD_FADE_S") == 2.0 and leader.tracker.fade_s == 2.0
+    store.set("LEAD_FADE_S", 0.0)
+    vehicle_change("LEAD_FADE_S")
+    assert leader.tracker.fade_s == 0.0
+    assert ParamStore.default("LEAD_FADE_S") == math.inf  # dead reckoning past LEAD_EXTRAP_S
