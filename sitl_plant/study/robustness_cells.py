@@ -2,8 +2,9 @@
 
 A cell is a list of ``--set`` overrides on the practical preset: the impairment (the plant side)
 and what a team would configure onboard for it (the autopilot side: lag compensation set to the
-thruster's known lag, the navigation filter for GNSS-grade sensing). ``sigma_m`` is the cell's
-position noise, for the success bound max(0.5 m, 3 sigma).
+thruster's known lag, the navigation filter for GNSS-grade sensing, with NAV_POS_TAU_S = 4 s:
+navigation.py's tuning note). ``sigma_m`` is the cell's position noise, for the success bound
+max(0.5 m, 3 sigma).
 """
 
 from __future__ import annotations
@@ -25,14 +26,17 @@ def _own(sigma_m, hdg_deg, r_sigma, v_sigma, latency_s, walk=0.0, nav=False):
          f"impairments.own_state.heading_sigma_rad={math.radians(hdg_deg):.6g}",
          f"impairments.own_state.yaw_rate_sigma_rads={r_sigma}", f"impairments.own_state.velocity_sigma_ms={v_sigma}",
          f"impairments.own_state.latency_s={latency_s}", f"impairments.own_state.position_walk_m_sqrt_s={walk}"]
-    if nav:
-        s += ["controller.nav_enable=1", f"controller.nav_latency_s={latency_s}"]
+    if nav:  # the filter tuned for the grade: a 4 s position correction (1 s default) against 1 m noise
+        s += ["controller.nav_enable=1", f"controller.nav_latency_s={latency_s}", "controller.nav_pos_tau_s=4"]
     return s
 
 
 def _link(rate_hz, loss, latency_s):
     """The link, and onboard: its latency known (LEAD_LATENCY_S), extrapolation over 6 periods
-    (a Gilbert-Elliott burst of 5+ losses is not rare at 20 %)."""
+    (a Gilbert-Elliott burst of 5+ losses is not rare at 20 %), and past that horizon the default
+    LEAD_FADE_S = inf: dead reckoning on (longer bursts happen: at 2 Hz a follower's 80 s has 6+
+    lost messages in a row in 32 of the 50 seeded runs, 10+ in 6, up to 13; frozen at the horizon
+    they were the link-gnss failures)."""
     return ["impairments.leader_link.enabled=true", f"impairments.leader_link.rate_hz={rate_hz}",
             f"impairments.leader_link.loss={loss}", f"impairments.leader_link.latency_s={latency_s}",
             f"controller.lead_latency_s={latency_s}", f"controller.lead_extrap_s={max(0.5, 6.0 / rate_hz):g}"]
