@@ -7,7 +7,7 @@ Writes: ``send(msg)`` -> every endpoint (a send error is logged at debug level: 
 Counts: ``counters`` (shared with the vehicle, reported in SYS_STATUS): rejected_input (read
         errors, BAD_DATA frames), unsigned_refused (signing on, unsigned frame of a kind that
         changes state: PARAM_SET, COMMAND_*, SET_MODE, MISSION uploads / clear / set-current,
-        SETUP_SIGNING), handler_errors (``on_message`` raised: logged once with its traceback,
+        SETUP_SIGNING; or that a follower steers by: GLOBAL_POSITION_INT, ATTITUDE, SYSTEM_TIME), handler_errors (``on_message`` raised: logged once with its traceback,
         then counted; the reader thread goes on, so a handler's fault never silences the link)
 
 A ``udpin`` endpoint is guarded (udp_guard.py): it replies only to a bounded, expiring set of
@@ -50,11 +50,16 @@ from autopilot.udp_guard import UdpinGuard, UdpinPolicy, screen_udp
 
 log = logging.getLogger("usv-autopilot")
 
-# With signing on, these are refused unless signed; telemetry passes unsigned.
+# With signing on, these are refused unless signed: what changes the vessel's state, and the
+# telemetry a follower steers by (the leader's position, attitude and lockstep watermark: a vessel
+# with a key signs everything it sends, so in a signed formation an unsigned fix is a spoof, refused
+# before the plausibility gate, which a spoofer could otherwise hold in a disagreement failsafe).
+# Other telemetry and reads pass unsigned: an unsigned GCS still sees the vessel.
 UNSIGNED_REFUSED = {mav.MAVLINK_MSG_ID_PARAM_SET, mav.MAVLINK_MSG_ID_COMMAND_LONG, mav.MAVLINK_MSG_ID_COMMAND_INT,
                     mav.MAVLINK_MSG_ID_SETUP_SIGNING, mav.MAVLINK_MSG_ID_SET_MODE, mav.MAVLINK_MSG_ID_MISSION_COUNT,
                     mav.MAVLINK_MSG_ID_MISSION_ITEM, mav.MAVLINK_MSG_ID_MISSION_ITEM_INT,
-                    mav.MAVLINK_MSG_ID_MISSION_CLEAR_ALL, mav.MAVLINK_MSG_ID_MISSION_SET_CURRENT}
+                    mav.MAVLINK_MSG_ID_MISSION_CLEAR_ALL, mav.MAVLINK_MSG_ID_MISSION_SET_CURRENT,
+                    mav.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, mav.MAVLINK_MSG_ID_ATTITUDE, mav.MAVLINK_MSG_ID_SYSTEM_TIME}
 
 
 def check_signature_first(mav_obj, msgbuf: bytearray, src_system: int, src_component: int) -> bool:
@@ -185,8 +190,7 @@ class MavlinkLink:
                     log.exception("handling %s failed; the link goes on (further failures counted)", msg.get_type())
 
     def _allow_unsigned(self, mav_obj, msg_id: int) -> bool:
-        """With signing on, unsigned telemetry passes; unsigned PARAM_SET, COMMAND_* and
-        SETUP_SIGNING are refused and counted."""
+        """With signing on, what UNSIGNED_REFUSED names is refused unsigned (and counted); the rest passes."""
         if msg_id in UNSIGNED_REFUSED:
             self.counters["unsigned_refused"] += 1
             return False

@@ -4,7 +4,7 @@
               [--speedup X] [--duration S] [--log-dir DIR] [--out udp:HOST:PORT ...]
               [-L lat,lon[,alt,heading]] [-w/--wipe] [--state-dir DIR]
               [--gcs-port 14550] [--zenoh-port 7447] [--peer-base-port 15600] [--leader-link SPEC]
-              [--foxglove [PORT]] [--tcp-port 5760]
+              [--foxglove [PORT]] [--tcp-port 5760] [--signing-key FILE]
 
 Starts, each with its own config file and log in the run's log directory:
   the plant (usv-plant, scenario written to DIR/scenario.toml with N followers),
@@ -24,7 +24,9 @@ eeprom): in instance-<I>/ next to the run folder (logs/instance-0/); -w/--wipe r
 Each vessel (sysid 1 ... 10) also serves MAVLink on TCP, one client at a time, as ArduPilot SITL:
 5760 + 10 I + sysid - 1 (--tcp-port is instance 0's first). --foxglove [PORT] serves every
 vessel's viewer channels live over the Foxglove WebSocket protocol on 127.0.0.1:PORT + 10 I
-(default 8765; gcs_tools/foxglove_live.py, the foxglove extra).
+(default 8765; gcs_tools/foxglove_live.py, the foxglove extra). --signing-key FILE signs the
+formation's MAVLink with one key: each vessel signs what it sends and refuses unsigned commands,
+parameter sets, mode changes and leader telemetry (a ground station needs the key to command).
 
 N other than the scenario's own follower count generates a V: follower i at 6 (i // 2 + 1) m,
 +-135 deg from the leader's heading (starboard for even i), starting 3 m behind its slot.
@@ -46,7 +48,9 @@ from pathlib import Path
 
 import numpy as np
 
-from autopilot.console_script import Parser, add_version_flag, non_negative_int, positive_float, positive_int, run
+from autopilot.console_script import (Parser, UserMistake, add_version_flag, non_negative_int, positive_float,
+                                      positive_int, run)
+from autopilot.mavlink_link import load_signing_key
 from gcs_tools.swarm_instance import (FOXGLOVE_PORT, TCP_PORT, Home, InstancePorts, extra_outputs, live_view_port,
                                       parameter_dir)
 from gcs_tools.swarm_onboard import controller_params, leader_link_params, proxy_argv, proxy_port
@@ -94,7 +98,7 @@ def formation_doc(scenario: str, n: int | None) -> dict:
 
 def vessel_toml(sysid: int, role: str, endpoints: list[str], zenoh_port: int, pacing: str, log_dir: Path,
                 origin: tuple[float, float], params: dict, time_scale: float = 1.0, param_dir: Path | None = None,
-                namespace: str | None = None) -> str:
+                namespace: str | None = None, signing_key: Path | None = None) -> str:
     eps = ", ".join(json.dumps(e) for e in endpoints)
     # SITL: arm at the first tick the pre-arm checks pass; the plant's state is RTK-grade truth; the
     # hulls run on the simulated battery (a virtual leader has none)
@@ -102,7 +106,9 @@ def vessel_toml(sysid: int, role: str, endpoints: list[str], zenoh_port: int, pa
                                                   **params}.items())
     return (f"# written by usv-swarm\n[vehicle]\nsysid = {sysid}\nrole = \"{role}\"\narm_on_start = true\n"
             f"[state]\nfix_type = \"rtk_fixed\"\n"
-            f"[mavlink]\nendpoints = [{eps}]\n[zenoh]\nendpoint = \"tcp/127.0.0.1:{zenoh_port}\"\n"
+            f"[mavlink]\nendpoints = [{eps}]\n"
+            + (f"signing_key_file = {json.dumps(str(signing_key))}\n" if signing_key else "") +
+            f"[zenoh]\nendpoint = \"tcp/127.0.0.1:{zenoh_port}\"\n"
             + (f"namespace = {json.dumps(namespace)}\n" if namespace else "") +
             f"[loop]\nrate_hz = 50.0\npacing = \"{pacing}\"\ntime_scale = {time_scale!r}\n[paths]\nlog_dir = \"{log_dir}\"\n"
             f"param_file = \"{param_dir or log_dir}/params-{sysid}.json\"\n[geodesy]\norigin_lat_deg = {origin[0]!r}\n"
@@ -231,6 +237,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="instance 0: follower <sysid> listens for the leader on base + sysid")
     ap.add_argument("--tcp-port", type=positive_int, default=TCP_PORT,
                     help=f"instance 0's first MAVLink TCP server (default {TCP_PORT}): sysid s on + s - 1, + 10 I")
+    ap.add_argument("--signing-key", default=None, metavar="FILE",
+                    help="MAVLink 2 signing for every vessel with this key (64 hex digits, 32 bytes or a passphrase, "
+                         "as MAVProxy's `signing setup`): commands, parameter sets and the leader's telemetry "
+                         "are then refused unsigned")
     ap.add_argument("--foxglove", type=positive_int, nargs="?", const=FOXGLOVE_PORT, default=None, metavar="PORT",
                     help=f"serve the viewer channels live over the Foxglove WebSocket protocol on instance 0's "
                          f"PORT (default {FOXGLOVE_PORT}) + 10 I; needs the foxglove extra")
@@ -258,7 +268,7 @@ def write_configs(a, log_dir: Path, scn, pacing: str, ports: InstancePorts, para
     to_peer = [proxy_port(ports.peer_port(v)) if link else ports.peer_port(v) for v in ids]
     (log_dir / f"vessel-{scn.leader_id}.toml").write_text(vessel_toml(
         scn.leader_id, "virtual-leader", gcs + ports.tcp_endpoints(scn.leader_id) + [f"udpout:127.0.0.1:{p}" for p in to_peer],
-        ports.zenoh_port, pacing, log_dir, origin, {}, scale, param_dir, ports.zenoh_namespace))
+        ports.zenoh_port, pacing, log_dir, origin, {}, scale, param_dir, ports.zenoh_namespace, a.signing_key))
     onboard = {**controller_params(scn), **(leader_link_params(link) if link else {})}
     for f in scn.followers:
         (log_dir / f"vessel-{f.vessel_id}.toml").write_text(vessel_toml(
@@ -266,7 +276,7 @@ def write_configs(a, log_dir: Path, scn, pacing: str, ports: InstancePorts, para
             gcs + ports.tcp_endpoints(f.vessel_id) + [f"udpin:127.0.0.1:{ports.peer_port(f.vessel_id)}"],
             ports.zenoh_port, pacing, log_dir, origin, {"FOLL_SYSID": scn.leader_id, "FORM_DIST_M": f.geometry.dist_m,
                                       "FORM_ANG_DEG": math.degrees(f.geometry.angle_rad), **onboard}, scale, param_dir,
-            ports.zenoh_namespace))
+            ports.zenoh_namespace, a.signing_key))
     return ids
 
 
@@ -320,6 +330,21 @@ def run_swarm(a, sw: Swarm, log_dir: Path, scn, ids: list[int], pacing: str, sto
     return 0
 
 
+def signing_key_path(arg: str | None) -> Path | None:
+    """--signing-key: the one key every vessel signs with and checks (absolute: the vessel files
+    live in the run folder). A missing or unreadable key is a mistake said before anything starts."""
+    if arg is None:
+        return None
+    path = Path(arg).expanduser().resolve()
+    try:
+        if not path.read_bytes().strip():
+            raise UserMistake(f"--signing-key {arg}: the file is empty")
+        load_signing_key(path)
+    except OSError as exc:
+        raise UserMistake(f"--signing-key {arg}: cannot read it ({exc.strerror})") from None
+    return path
+
+
 def prepare(a, log_dir: Path):
     """The scenario at its home, the instance's ports (checked free) and parameter folder, the
     vessel files: (scenario, follower ids, ports). Raises UserMistake, ScenarioError, ValueError."""
@@ -340,6 +365,7 @@ def prepare(a, log_dir: Path):
     ports.check_free([f.vessel_id for f in scn.followers])
     ports.check_tcp_free([scn.leader_id] + [f.vessel_id for f in scn.followers])
     extra_outputs(a.out)  # a bad --out is a mistake found before anything is written
+    a.signing_key = signing_key_path(a.signing_key)
     a.foxglove_port = None
     if a.foxglove is not None:
         from gcs_tools.foxglove_live import require_sdk

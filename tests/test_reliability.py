@@ -61,7 +61,8 @@ def test_a_signed_follower_under_100k_fuzzed_frames_stays_safe_and_returns_to_it
                                                         follower_endpoints=(f"udpin:127.0.0.1:{gcs}",))
     key = tmp_path / "key.txt"
     key.write_text("correct horse battery staple\n")
-    foll.write_text(foll.read_text().replace("[zenoh]", f'signing_key_file = "{key}"\n[zenoh]'))
+    for vessel in (lead, foll):  # a signed formation: the leader signs its telemetry, the follower checks it
+        vessel.write_text(vessel.read_text().replace("[zenoh]", f'signing_key_file = "{key}"\n[zenoh]'))
     pool = frames(seed=13, count=min(FRAMES, 8000), src_sysids=(255, 1, 3, 2), target_sysids=(0, 2, 3, 255))
     plant = start_plant(zport, "--scenario", "paper-line", "--mcap", str(logs / "plant.mcap"))
     aps = [start_autopilot(lead), start_autopilot(foll)]

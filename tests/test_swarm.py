@@ -274,3 +274,56 @@ def test_every_vessel_serves_mavlink_over_tcp_one_client_after_another(tmp_path)
         os.killpg(sw.pid, signal.SIGINT)
         sw.communicate(timeout=60)
     assert sw.returncode == 0
+
+
+def test_a_signed_swarm_never_steers_by_an_unsigned_spoofed_leader(tmp_path):
+    """--signing-key: every vessel signs with one key; unsigned fixes in the leader's name (a
+    10 km jump, 20 Hz, to each follower's leader port) are refused before the plausibility gate,
+    so the followers hold their slots with no failsafe, and the refusals are counted."""
+    import socket
+
+    from pymavlink.dialects.v20 import common as mav
+
+    from autopilot.msgs import ControllerStatus
+    from gcs_tools.mcap_files import McapLog
+
+    missing, _ = _swarm(tmp_path, "--lockstep", "--signing-key", str(tmp_path / "nope.key"), timeout=60)
+    assert missing.returncode == 2 and "--signing-key" in missing.stderr and "Traceback" not in missing.stderr
+    key = tmp_path / "swarm.key"
+    key.write_text("correct horse battery staple\n")
+    peer_base = 20000 + (os.getpid() % 500) * 40
+    log = tmp_path / "run"
+    argv = [str(ROOT / "deploy" / "sitl" / "swarm.sh"), "--log-dir", str(log), "--gcs-port", str(free_port()),
+            "--zenoh-port", str(free_port()), "--tcp-port", str(tcp_base_port()), "--peer-base-port", str(peer_base),
+            "--speedup", "2", "--duration", "40", "--signing-key", str(key)]
+    sw = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    spoofer = mav.MAVLink(None, srcSystem=1, srcComponent=1)  # the leader's sysid, no key
+    tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sent = 0
+    try:
+        while not sw.stdout.readline().startswith("ready"):
+            assert sw.poll() is None, sw.stderr.read()[-3000:]
+        end = time.monotonic() + 12.0
+        while time.monotonic() < end:
+            for vid in (2, 3):
+                fix = spoofer.global_position_int_encode(sent, 474_877_418, 85_455_939, 0, 0, 200, 0, 0, 0)
+                tx.sendto(bytes(fix.pack(spoofer)), ("127.0.0.1", peer_base + vid))
+                sent += 1
+            time.sleep(0.05)
+        out, err = sw.communicate(timeout=180)
+    finally:
+        tx.close()
+        if sw.poll() is None:
+            sw.send_signal(signal.SIGINT)
+            sw.wait(timeout=30)
+    assert sw.returncode == 0, out[-2000:] + err[-3000:]
+    lines = [l for l in out.splitlines() if l.strip() and l.split()[0].isdigit()]
+    assert len(lines) == 2 and all(l.rstrip().endswith("yes") for l in lines), out
+    for vid in (2, 3):
+        assert f'signing_key_file = "{key}"' in (log / f"vessel-{vid}.toml").read_text()
+        lg = McapLog(log / f"autopilot-{vid}.mcap")
+        status = [ControllerStatus.FromString(m.data) for _, _, m in lg.messages({f"usv/{vid}/status"})]
+        assert status and not any(s.failsafe for s in status), "the spoof never put a follower in failsafe"
+        counters = {k: int(v) for k, v in lg.metadata["counters"].items()}
+        assert counters.get("unsigned_refused", 0) >= 0.9 * sent / 2, (sent, counters)
+        assert counters.get("leader_jump", 0) == 0, counters  # refused before the gate: it never saw them

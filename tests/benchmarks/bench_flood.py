@@ -2,9 +2,12 @@
 item 3). Not a test. For each flood level (frames/s per vessel, 0 = the baseline in the same
 run) it starts ``usv-swarm -n N --duration S`` on its own instance, floods every follower's
 leader port (the udpin a leader's telemetry arrives on) with fuzzed frames (tests/mavlink_fuzz.py)
-from 4 sources per vessel for the whole run, and prints a Markdown table: followers converged
+from 4 sources per vessel (2 sender processes) for the whole run, and prints a Markdown table: followers converged
 (the swarm summary's [verdict] rule), loop lateness p99 (median and worst over followers),
-overruns, and the flood rate actually achieved by the sender.
+overruns, and the flood rate actually achieved by the sender. The swarm is signed (--signing-key)
+unless --unsigned: unsigned, fuzzed COMMAND_LONG / SET_MODE frames are obeyed (MAVLink without
+signing trusts anyone) and fuzzed fixes in the leader's name hold followers in the disagreement
+failsafe, so "converged" then measures the attack, not the load.
 
     .venv/bin/python tests/benchmarks/bench_flood.py [--followers 10] [--seconds 60]
         [--levels 0,1000,5000] [--json out.json]
@@ -18,7 +21,7 @@ import socket
 import subprocess
 import sys
 import tempfile
-import threading
+import multiprocessing as mp
 import time
 from pathlib import Path
 
@@ -29,9 +32,10 @@ sys.path.insert(0, str(ROOT / "tests"))
 from mavlink_fuzz import frames  # noqa: E402
 
 SOURCES_PER_VESSEL = 4
+SENDER_PROCESSES = 2  # one Python sender tops out near 25 000 datagrams/s here
 
 
-def _flood(ports: list[int], rate_per_vessel: float, stop: threading.Event, pool: list[bytes], sent: list[int]) -> None:
+def _flood(ports: list[int], rate_per_vessel: float, stop, pool: list[bytes], sent) -> None:
     socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(SOURCES_PER_VESSEL * len(ports))]
     total_rate, t0, n = rate_per_vessel * len(ports), time.monotonic(), 0
     while not stop.is_set():
@@ -44,33 +48,41 @@ def _flood(ports: list[int], rate_per_vessel: float, stop: threading.Event, pool
         ahead = n / total_rate - (time.monotonic() - t0)
         if ahead > 0.002:
             time.sleep(ahead)
-    sent[0] = n
+    sent.value = n
     for s in socks:
         s.close()
 
 
-def run_level(rate: float, followers: int, seconds: float, instance: int, pool: list[bytes]) -> dict:
+def run_level(rate: float, followers: int, seconds: float, instance: int, pool: list[bytes], signed: bool) -> dict:
     with tempfile.TemporaryDirectory() as d:
         log = Path(d) / "run"
+        key = Path(d) / "swarm.key"
+        key.write_text("bench flood key\n")
         sw = subprocess.Popen([str(ROOT / "deploy" / "sitl" / "swarm.sh"), "-n", str(followers), "-I", str(instance),
-                               "--duration", str(seconds), "--log-dir", str(log)], stdout=subprocess.PIPE,
+                               "--duration", str(seconds), "--log-dir", str(log),
+                               *(["--signing-key", str(key)] if signed else [])], stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True, start_new_session=True)
         while not sw.stdout.readline().startswith("ready"):
             if sw.poll() is not None:
                 raise RuntimeError(sw.stderr.read()[-2000:])
         peer_base = 15600 + 100 * instance
         ports = [peer_base + sid for sid in range(2, 2 + followers)]
-        stop, sent = threading.Event(), [0]
+        stop = mp.Event()
+        senders = [(mp.Value("q", 0), ports[i::SENDER_PROCESSES]) for i in range(SENDER_PROCESSES)]
+        procs = [mp.Process(target=_flood, args=(mine, rate, stop, pool, n), daemon=True) for n, mine in senders if mine]
         t0 = time.monotonic()
-        th = threading.Thread(target=_flood, args=(ports, rate, stop, pool, sent), daemon=True)
         if rate > 0:
-            th.start()
+            for pr in procs:
+                pr.start()
         out, err = sw.communicate(timeout=seconds * 3 + 120)
         stop.set()
         if rate > 0:
-            th.join(timeout=5)
+            for pr in procs:
+                pr.join(timeout=5)
         wall = time.monotonic() - t0
+        sent = [sum(n.value for n, _ in senders)]
         m = json.loads((log / "metrics.json").read_text())
+        counters = _counters(log, followers)
     if sw.returncode != 0:
         print(f"swarm exit {sw.returncode}:\n{err[-3000:]}", file=sys.stderr)
     rows = [line.split() for line in out.splitlines() if line.strip()[:1].isdigit()]
@@ -79,7 +91,21 @@ def run_level(rate: float, followers: int, seconds: float, instance: int, pool: 
     return {"flood_per_vessel_hz": rate, "achieved_per_vessel_hz": sent[0] / wall / followers if rate else 0.0,
             "followers": followers, "converged": converged, "lateness_p99_ms_median": float(np.median(p99)),
             "lateness_p99_ms_worst": float(np.max(p99)),
-            "overruns": int(sum(v["overruns"] for v in m["loop"].values())), "swarm_exit": sw.returncode}
+            "overruns": int(sum(v["overruns"] for v in m["loop"].values())), "swarm_exit": sw.returncode,
+            "signed": signed, "follower_counters": counters}
+
+
+def _counters(log: Path, followers: int) -> dict:
+    """Each follower's link counters (its MCAP's metadata): how the flood was dropped."""
+    from gcs_tools.mcap_files import McapLog
+
+    out = {}
+    for vid in range(2, 2 + followers):
+        try:
+            out[vid] = {k: int(v) for k, v in McapLog(log / f"autopilot-{vid}.mcap").metadata["counters"].items()}
+        except (OSError, KeyError, ValueError) as exc:
+            out[vid] = {"error": str(exc)}
+    return out
 
 
 def main() -> int:
@@ -88,11 +114,13 @@ def main() -> int:
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--levels", default="0,1000,5000")
     ap.add_argument("--json", default=None)
+    ap.add_argument("--unsigned", action="store_true",
+                    help="no --signing-key: fuzzed commands and leader fixes are then taken as they come")
     a = ap.parse_args()
     pool = frames(seed=7, count=4000, src_sysids=(255, 1, 3, 200), target_sysids=(0, 2, 3, 255))
     results = []
     for i, level in enumerate(float(x) for x in a.levels.split(",")):
-        results.append(run_level(level, a.followers, a.seconds, 40 + i, pool))
+        results.append(run_level(level, a.followers, a.seconds, 40 + i, pool, not a.unsigned))
         print(results[-1], file=sys.stderr, flush=True)
     print("| flood / vessel (asked → achieved, frames/s) | converged | lateness p99 ms (median, worst) | overruns |")
     print("|---|---|---|---|")
