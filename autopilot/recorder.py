@@ -10,6 +10,14 @@ rest of the run, keeps the reason in ``failed``, reports it once through ``on_fa
 vehicle's STATUSTEXT) and ``closed`` turns True (SYS_STATUS: LOGGING unhealthy). What was
 flushed before stays readable (gcs_tools/mcap_files.py reads a file without its index).
 
+Flushed is not on the disk: the page cache survives a killed process, not a disk that fails or
+a power cut (ext4 writes dirty data back after up to 30 s; a disk remounted read-only by the
+kernel kept a 0-byte MCAP of a 20 s run). So a thread of its own fdatasyncs the file every
+``sync_interval_s`` after a flush (on a dup of its descriptor, so closing the file never races
+it, and never in the loop's thread: a slow disk blocks that thread, not control); at most about
+flush + sync interval of log is lost whatever fails. A failed sync ends recording as a failed
+write does, at the loop's next write.
+
 A new file per process start: an existing file is never truncated. ``path`` names the first
 start's file; when it exists (the process restarted, or was killed and started again) the
 recorder writes ``<stem>-r<N>.mcap`` with the first free N = 1, 2, ... instead, created
@@ -25,7 +33,9 @@ writes (the same bytes, tests/test_recorder_fast.py; 22 -> 6 us a message measur
 from __future__ import annotations
 
 import logging
+import os
 import struct
+import threading
 import time
 from pathlib import Path
 from typing import Callable
@@ -90,9 +100,36 @@ def _create_new(path: Path):
             n += 1
 
 
+class _Syncer(threading.Thread):
+    """fdatasync of one file, at most every ``interval_s``, when ``dirty`` was set since the last."""
+
+    def __init__(self, fileno: int, interval_s: float) -> None:
+        super().__init__(daemon=True, name="mcap-sync")  # a sync stuck on a dying disk never blocks exit
+        self._fd, self._interval_s = os.dup(fileno), interval_s
+        self.dirty, self.error = threading.Event(), None
+        self._halt = threading.Event()
+        self.start()
+
+    def run(self) -> None:
+        try:
+            while not self._halt.wait(self._interval_s):
+                if self.dirty.is_set():
+                    self.dirty.clear()
+                    os.fdatasync(self._fd)
+        except OSError as exc:
+            self.error = exc  # raised in the loop's thread at its next write
+        finally:
+            os.close(self._fd)
+
+    def stop(self) -> None:
+        self._halt.set()
+
+
 class McapRecorder:
-    def __init__(self, path: str | Path, flush_interval_s: float = 0.25, profile: str = "usv") -> None:
+    def __init__(self, path: str | Path, flush_interval_s: float = 0.25, profile: str = "usv",
+                 sync_interval_s: float = 0.5) -> None:
         self.path, self._file = _create_new(Path(path))
+        self._sync = _Syncer(self._file.fileno(), sync_interval_s)
         self._writer = _FastWriter(self._file, chunk_size=256 * 1024, compression=CompressionType.ZSTD)
         self._writer.start(profile=profile, library="usv-formation-autopilot")
         self._schemas: dict[str, int] = {}
@@ -120,6 +157,7 @@ class McapRecorder:
 
     def _fail(self, exc: OSError) -> None:
         self.closed, self.failed = True, f"{exc.strerror or exc}"
+        self._sync.stop()
         log.error("%s: recording stopped (%s); control goes on without it", self.path, self.failed)
         try:
             self._file.close()  # what was flushed stays readable, without an index
@@ -152,7 +190,10 @@ class McapRecorder:
         self.messages += 1
         now = time.monotonic()
         if now - self._last_flush >= self._flush_interval_s:
+            if self._sync.error is not None:
+                raise self._sync.error
             self._writer.flush()
+            self._sync.dirty.set()
             self._last_flush = now
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
@@ -171,4 +212,5 @@ class McapRecorder:
             self._file.close()
         except OSError as exc:
             self._fail(exc)
+        self._sync.stop()  # the file is closed: the kernel writes it back in its own time
         self.closed = True

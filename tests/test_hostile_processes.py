@@ -429,3 +429,177 @@ def test_a_payload_of_another_type_on_the_state_key_is_never_taken_as_own_state(
     assert len(xs) > 300 and max(abs(x) for x in xs) < 1000.0, "every own state used came from the plant"
     counters = lg.metadata["counters"]
     assert int(counters["rejected_wrong_type"]) >= 0.9 * sent, (counters, sent)
+
+
+SETTLE_S = 18.0  # wall s from the follower's start to its slot held (paper-line, real time: ~16 s measured)
+
+
+def _mount_ext4_image(image, path, size_mb: int = 16) -> str | None:
+    """An ext4 file system in ``image`` (a loop device) mounted on ``path`` with errors=remount-ro;
+    returns its /sys/fs/ext4/<dev> directory, None where losetup / mkfs.ext4 / mount is not
+    permitted. Writing its ``trigger_fs_error`` turns the mounted disk read-only under open files,
+    as the kernel does to a real disk that fails: a plain ``mount -o remount,ro`` refuses (EBUSY)
+    while the recorder holds its MCAP open for writing, so that cannot be the test's fault."""
+    path.mkdir()
+    with open(image, "wb") as f:
+        f.truncate(size_mb << 20)
+    steps = [["mkfs.ext4", "-q", "-F", str(image)], ["mount", "-o", "loop,errors=remount-ro", str(image), str(path)]]
+    for cmd in steps:
+        try:
+            if subprocess.run(cmd, capture_output=True, text=True, timeout=30).returncode != 0:
+                return None
+        except (OSError, subprocess.TimeoutExpired):
+            return None
+    dev = subprocess.run(["findmnt", "-n", "-o", "SOURCE", str(path)], capture_output=True, text=True).stdout.strip()
+    sysfs = f"/sys/fs/ext4/{os.path.basename(dev)}"
+    if not os.path.exists(f"{sysfs}/trigger_fs_error"):
+        subprocess.run(["umount", str(path)], check=False)
+        return None
+    return sysfs
+
+
+class StatusWatch:
+    """The follower's ControllerStatus as published on zenoh (each tick, recorded or not):
+    (wall ns, dist_m, failsafe)."""
+
+    def __init__(self, zport: int, sysid: int = 2) -> None:
+        from autopilot.msgs import ControllerStatus
+        from plantproc import zenoh_session
+
+        self.seen: list[tuple[int, float, bool]] = []
+
+        def on(sample) -> None:
+            st = ControllerStatus.FromString(sample.payload.to_bytes())
+            self.seen.append((time.time_ns(), st.dist_m, st.failsafe))
+
+        self.session = zenoh_session(zport)
+        self.sub = self.session.declare_subscriber(f"usv/{sysid}/status", on)
+
+    def between(self, t0_ns: float, t1_ns: float) -> list[tuple[int, float, bool]]:
+        return [x for x in list(self.seen) if t0_ns <= x[0] <= t1_ns]
+
+    def close(self) -> None:
+        self.session.close()
+
+
+def test_a_log_disk_that_turns_read_only_degrades_the_log_not_control(tmp_path):
+    """The follower's log disk (ext4 on a loop device) goes read-only under the running process,
+    as a failing disk does: recording stops with an ERROR STATUSTEXT and SYS_STATUS LOGGING
+    unhealthy, the commands go on and the follower keeps its slot (judged from the plant's log),
+    SIGINT stops it at once, and the MCAP written before is readable up to <= 1 s before it."""
+    import pytest
+    from pymavlink.dialects.v20 import common as mav
+
+    from autopilot.msgs import ActuatorCommand
+    from gcs_tools.mcap_files import McapLog
+
+    disk = tmp_path / "disk"
+    sysfs = _mount_ext4_image(tmp_path / "disk.img", disk)
+    if sysfs is None:
+        pytest.skip("a loop-device ext4 with trigger_fs_error is not permitted here (needs root, losetup, mkfs.ext4)")
+    zport, gcs_port, peer = free_port(), free_port(), free_port()
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255, dialect="common")
+    lead = write_vessel_config(tmp_path / "v1.toml", 1, "virtual-leader", [f"udpout:127.0.0.1:{peer}"], zport,
+                               "realtime", logs, {})
+    foll = write_vessel_config(tmp_path / "v2.toml", 2, "follower",
+                               [f"udpout:127.0.0.1:{gcs_port}", f"udpin:127.0.0.1:{peer}"], zport, "realtime", disk,
+                               {"FORM_DIST_M": 5.0, "FORM_ANG_DEG": 90.0})
+    foll.write_text(foll.read_text().replace(f"{disk}/params-2.json", f"{logs}/params-2.json"))
+    plant = start_plant(zport, "--scenario", "paper-line", "--mcap", str(logs / "plant.mcap"))
+    status = StatusWatch(zport)
+    aps = []
+
+    def recv(cond, timeout_s):
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            m = gcs.recv_match(blocking=True, timeout=0.2)
+            if m is not None and m.get_srcSystem() == 2 and cond(m):
+                return m
+        return None
+
+    try:
+        aps = [start_autopilot(lead), start_autopilot(foll)]
+        st = recv(lambda m: m.get_type() == "SYS_STATUS", 10.0)
+        assert st is not None and st.onboard_control_sensors_health & mav.MAV_SYS_STATUS_LOGGING, "logging at first"
+        time.sleep(SETTLE_S)  # converged in the slot (the plant's log: within ~5 mm over the last 2 s)
+        ro_ns = time.time_ns()
+        with open(f"{sysfs}/trigger_fs_error", "w") as f:
+            f.write("test: the log disk fails\n")  # errors=remount-ro: read-only from here on
+        said = recv(lambda m: m.get_type() == "STATUSTEXT" and m.text.startswith("recording stopped"), 5.0)
+        assert said is not None and said.severity == mav.MAV_SEVERITY_ERROR, "the GCS is told"
+        said_s = (time.time_ns() - ro_ns) * 1e-9
+        hb = [recv(lambda m: m.get_type() == "HEARTBEAT", 2.0) for _ in range(3)]
+        assert all(h is not None and h.system_status == mav.MAV_STATE_ACTIVE for h in hb), "flying, armed"
+        st = recv(lambda m: m.get_type() == "SYS_STATUS", 3.0)
+        assert st is not None and not st.onboard_control_sensors_health & mav.MAV_SYS_STATUS_LOGGING
+        assert st.onboard_control_sensors_health & mav.MAV_SYS_STATUS_SENSOR_GPS, "the rest is healthy"
+        time.sleep(6.0)  # control without a log
+        assert aps[1].poll() is None
+        t0 = time.monotonic()
+        rc, err = stop(aps[1], signal.SIGINT, timeout_s=10)
+        assert rc == 0 and time.monotonic() - t0 < 5, err[-2000:]
+        assert "Traceback" not in err and "failed; commanding zero" not in err, err[-2000:]
+        end_ns = time.time_ns()
+        ticks, lg = _status_ticks(disk / "autopilot-2.mcap")  # read through the mount, read-only now
+    finally:
+        for p in [*aps, plant]:
+            try:
+                stop(p, signal.SIGINT)
+            except subprocess.TimeoutExpired:
+                pass  # (stop() killed it) the disk must be unmounted whatever happened
+        gcs.close()
+        status.close()
+        subprocess.run(["umount", str(disk)], check=False)
+    lost_s = (ro_ns - ticks[-1]) * 1e-9
+    # what reached the disk itself (not the page cache): unmounted, the image mounted again
+    # (its journal replayed); a disk that fails keeps what was synced before, at most ~1 s old
+    assert subprocess.run(["mount", "-o", "loop", str(tmp_path / "disk.img"), str(disk)]).returncode == 0
+    try:
+        synced = _status_ticks(disk / "autopilot-2.mcap")[0] if (disk / "autopilot-2.mcap").stat().st_size else []
+    finally:
+        subprocess.run(["umount", str(disk)], check=False)
+    on_disk_lost_s = (ro_ns - synced[-1]) * 1e-9 if synced else math.inf
+    assert on_disk_lost_s < 1.0, f"{on_disk_lost_s:.3f} s of log lost on the disk itself ({len(synced)} ticks kept)"
+    assert len(ticks) > 200 and not lg.complete and lost_s < 1.0, f"{lost_s:.3f} s of log lost (<= 1 s)"
+    applied = [(t, c) for t, c in ((m.log_time, ActuatorCommand.FromString(m.data))
+                                    for _, _, m in McapLog(logs / "plant.mcap").messages({"usv/2/cmd_applied"}))
+               if ro_ns < t < end_ns - 200_000_000]
+    assert len(applied) > 500, len(applied)
+    assert all(math.isfinite(c.tau_u_n) and math.isfinite(c.tau_r_nm) for _, c in applied)
+    stopped = sum(c.mode == CommandMode.COMMAND_MODE_STOP for _, c in applied)
+    assert stopped <= 0.02 * len(applied), f"commands went on after the disk went read-only ({stopped} stale)"
+    # the slot as the follower measures it (as the reliability suite judges it): held throughout
+    before = status.between(ro_ns - 2e9, ro_ns)
+    after = status.between(ro_ns, end_ns - 0.5e9)
+    err = max(abs(d - 5.0) for _, d, _ in after)
+    assert len(before) > 50 and len(after) > 200 and not any(f for *_, f in after), (len(before), len(after))
+    assert err < 0.1, f"kept its slot after the disk went read-only: |e| {err:.3f} m"
+    print(f"told in {said_s:.2f} s; {lost_s:.3f} s of log lost ({on_disk_lost_s:.3f} s on disk); "
+          f"|e| <= {err:.3f} m after; {stopped} stale commands")
+
+
+def test_a_read_only_log_dir_at_start_is_one_line_and_an_exit(tmp_path):
+    """The log dir on a file system mounted read-only: exit 1 with one line naming it, no
+    traceback, promptly (nothing is left running: no zenoh session, no socket)."""
+    import pytest
+
+    disk = tmp_path / "ro"
+    disk.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "ro,size=64k", "tmpfs", str(disk)],
+                      capture_output=True).returncode != 0:
+        pytest.skip("mounting a tmpfs is not permitted here (needs root / CAP_SYS_ADMIN)")
+    try:
+        for log_dir in (disk, disk / "logs"):  # the dir itself, and one to create on it
+            cfg = write_vessel_config(tmp_path / "v.toml", 7, "follower", [f"udpout:127.0.0.1:{free_port()}"],
+                                      free_port(), "realtime", log_dir, {})
+            cfg.write_text(cfg.read_text().replace(f"{log_dir}/params-7.json", f"{tmp_path}/params-7.json"))
+            t0 = time.monotonic()
+            p = subprocess.run([cli("usv-autopilot"), "--config", str(cfg)], capture_output=True, text=True, timeout=30)
+            lines = [x for x in p.stderr.splitlines() if " INFO " not in x]
+            assert p.returncode == 1 and len(lines) == 1 and "cannot start" in lines[0], (log_dir, p.stderr[-2000:])
+            assert "Read-only file system" in lines[0] and "Traceback" not in p.stderr, lines
+            assert time.monotonic() - t0 < 15
+    finally:
+        subprocess.run(["umount", str(disk)], check=False)
