@@ -2,7 +2,12 @@
 a virtual leader and a signed follower; bounded in time and count (a longer soak with
 USV_SOAK_FRAMES=N). After each attack: the process alive, no non-finite or out-of-limit
 command, parameters unchanged, every rejection counted by reason, the loop never stopped, and
-the follower back in its slot on its own."""
+the follower back in its slot on its own.
+
+Dead and frozen processes: a follower SIGSTOPed, and one killed and restarted (the plant holds
+the silent vessel at zero thrust after cmd_timeout_s; the follower resumes or re-arms on its
+own); the leader SIGSTOPed through the continue failsafe into the hold. Full and read-only log
+disks are in test_hostile_processes.py."""
 
 import hashlib
 import math
@@ -175,3 +180,258 @@ def test_zenoh_garbage_on_every_key_and_frozen_processes_fail_safe_and_recover(t
     assert int(pc.get("rejected_wrong_type", 0)) > 0 and int(pc.get("rejected_parse", 0)) > 0, pc
     assert counters.get("rejected_wrong_type", 0) > 0 and counters.get("rejected_state", 0) > 0, counters
     print(f"{sent} zenoh payloads; follower counters {counters}; plant {dict(pc)}")
+
+
+# --- a follower frozen, and a follower killed and restarted ---------------------------------
+SETTLE_S = 18.0  # wall s from the follower's start to its slot held (paper-line, real time: ~16 s measured)
+OUTAGE_S = 2.5  # the follower silent: 5x the plant's cmd_timeout_s (0.5 s in paper-line)
+CMD_TIMEOUT_S = 0.5
+STALE_MARGIN_S = 0.3  # the plant's check runs each physics tick; a loaded machine delays it a little
+BACK_S = 20.0  # wall s after the outage for the slot to be held again
+
+
+class GcsBeats:
+    """A GCS on a udpin port: the follower's HEARTBEAT (system_status, armed) and STATUSTEXT, with
+    the wall time (ns) they arrived."""
+
+    def __init__(self, port: int, sysid: int = 2) -> None:
+        import threading
+
+        from pymavlink import mavutil
+
+        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255, dialect="common")
+        self.sysid, self.beats, self.texts = sysid, [], []
+        self.halt = threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self) -> None:
+        from pymavlink.dialects.v20 import common as mav
+
+        while not self.halt.is_set():
+            m = self.conn.recv_match(type=["HEARTBEAT", "STATUSTEXT"], blocking=True, timeout=0.2)
+            if m is None or m.get_srcSystem() != self.sysid:
+                continue
+            if m.get_type() == "HEARTBEAT":
+                self.beats.append((time.time_ns(), m.system_status, bool(m.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED)))
+            else:
+                self.texts.append((time.time_ns(), m.text))
+
+    def close(self) -> None:
+        self.halt.set()
+        self.thread.join(2)
+        self.conn.close()
+
+
+def _plant_applied(plant_mcap, vid: int = 2):
+    from autopilot.msgs import ActuatorCommand, CommandMode
+    from gcs_tools.mcap_files import McapLog
+
+    out = []
+    for _, _, m in McapLog(plant_mcap).messages({f"usv/{vid}/cmd_applied"}):
+        c = ActuatorCommand.FromString(m.data)
+        out.append((m.log_time, c.mode == CommandMode.COMMAND_MODE_STOP, c.tau_u_n, c.tau_r_nm))
+    return out
+
+
+def _check_held_safe(applied, silent_ns: int, back_ns: int) -> float:
+    """The plant zeroes a silent vessel's thrust after cmd_timeout_s and holds it zero until the
+    autopilot speaks again; returns the s from silence to the zeroed command."""
+    assert all(math.isfinite(u) and math.isfinite(r) for _, _, u, r in applied), "no non-finite applied command"
+    stale = [t for t, stop, _, _ in applied if stop and t > silent_ns]
+    assert stale, "the plant never zeroed the silent vessel's command"
+    zeroed_s = (stale[0] - silent_ns) * 1e-9
+    assert zeroed_s <= CMD_TIMEOUT_S + STALE_MARGIN_S, f"zeroed {zeroed_s:.2f} s after the vessel went silent"
+    held = [(stop, u, r) for t, stop, u, r in applied if stale[0] <= t <= back_ns - 100_000_000]
+    assert held and all(stop and u == 0.0 and r == 0.0 for stop, u, r in held), "held at zero thrust while silent"
+    resumed = [t for t, stop, _, _ in applied if t > back_ns and not stop]
+    assert resumed and (resumed[0] - back_ns) * 1e-9 < 2.0, "the plant takes its commands again"
+    return zeroed_s
+
+
+def _check_follower_log(path, limits_from=None):
+    """The follower's commands finite and within limits; (status [(log ns, status)], counters)."""
+    from autopilot.msgs import ActuatorCommand, ControllerStatus
+    from gcs_tools.mcap_files import McapLog
+
+    lg = McapLog(path)
+    cmds = [ActuatorCommand.FromString(m.data) for _, _, m in lg.messages({"usv/2/cmd"})]
+    limits = (limits_from or lg).metadata["params"]
+    tau_u_max, tau_r_max = float(limits["TAU_U_MAX_N"]), float(limits["TAU_R_MAX_NM"])
+    assert cmds and all(math.isfinite(c.tau_u_n) and math.isfinite(c.tau_r_nm) for c in cmds)
+    assert all(abs(c.tau_u_n) <= tau_u_max and abs(c.tau_r_nm) <= tau_r_max for c in cmds)
+    status = [(m.log_time, ControllerStatus.FromString(m.data)) for _, _, m in lg.messages({"usv/2/status"})]
+    return status, lg
+
+
+def _check_back_in_slot(status, what: str) -> float:
+    last = [s for t, s in status if t > status[-1][0] - 3e9]
+    err = max(abs(s.dist_m - SLOT_M) for s in last)
+    assert err < BACK_IN_SLOT_M and not any(s.failsafe for s in last), f"{what}: back in the slot? |e| {err:.3f} m"
+    return err
+
+
+def _check_beats_recover(beats, since_ns: int, within_s: float) -> None:
+    """After since_ns the heartbeats are ACTIVE and armed again within within_s, and stay so."""
+    from pymavlink.dialects.v20 import common as mav
+
+    after = [(t, ok and armed) for t, st, armed in beats if t > since_ns for ok in [st == mav.MAV_STATE_ACTIVE]]
+    assert after, "heartbeats after the outage"
+    bad = [t for t, good in after if not good]
+    if bad:
+        late_s = (bad[-1] - since_ns) * 1e-9
+        assert late_s < within_s, f"ACTIVE and armed again only {late_s:.1f} s after"
+    assert after[-1][1], "ACTIVE and armed at the end"
+
+
+def test_a_frozen_follower_is_held_safe_by_the_plant_and_returns_to_its_slot(tmp_path):
+    """SIGSTOP the follower for 2.5 s (5x the plant's cmd_timeout_s), then SIGCONT: the plant
+    zeroes its thrust within cmd_timeout_s and holds it there while the follower is silent; the
+    follower resumes on its own (any failsafe or stale-state alarm it raises on waking is left
+    within 3 s, armed throughout), loses no log, never commands a non-finite value, and holds
+    its slot again."""
+    gcs_port = free_port()
+    zport, peer, logs, lead, foll = leader_and_follower(tmp_path, "realtime", gcs_port, slot_m=SLOT_M)
+    gcs = GcsBeats(gcs_port)
+    plant = start_plant(zport, "--scenario", "paper-line", "--mcap", str(logs / "plant.mcap"))
+    aps = []
+    try:
+        aps = [start_autopilot(lead), start_autopilot(foll)]
+        time.sleep(SETTLE_S)
+        stop_ns = time.time_ns()
+        os.kill(aps[1].pid, signal.SIGSTOP)
+        time.sleep(OUTAGE_S)
+        os.kill(aps[1].pid, signal.SIGCONT)
+        cont_ns = time.time_ns()
+        time.sleep(BACK_S)
+        assert all(p.poll() is None for p in (plant, *aps)), "every process alive"
+    finally:
+        for p in aps:
+            os.kill(p.pid, signal.SIGCONT) if p.poll() is None else None  # never leave one stopped
+        rcs = [stop(a, signal.SIGINT)[0] for a in aps]
+        stop(plant, signal.SIGINT)
+        gcs.close()
+    assert rcs == [0, 0]
+    zeroed_s = _check_held_safe(_plant_applied(logs / "plant.mcap"), stop_ns, cont_ns)
+    status, _ = _check_follower_log(logs / "autopilot-2.mcap")
+    ticks = np.array([t for t, _ in status])
+    before = ticks[ticks <= stop_ns]
+    assert (stop_ns - before[-1]) * 1e-9 < 0.1, "no log lost: the last tick before the freeze is in the file"
+    woke = ticks[ticks > cont_ns - 50_000_000]
+    assert len(woke) and (woke[0] - cont_ns) * 1e-9 < 0.5, "the loop goes on after SIGCONT"
+    assert not ((ticks > stop_ns + 50_000_000) & (ticks < cont_ns - 50_000_000)).any(), "no tick while frozen"
+    late_fs = [t for t, s in status if s.failsafe and t > cont_ns + 3e9]
+    assert not late_fs, f"failsafe left within 3 s of waking ({(late_fs[-1] - cont_ns) * 1e-9:.1f} s)"
+    _check_beats_recover(gcs.beats, cont_ns, 3.0)
+    err = _check_back_in_slot(status, "after the freeze")
+    woke_fs = sum(s.failsafe for t, s in status if cont_ns <= t <= cont_ns + 3e9)
+    print(f"zeroed {zeroed_s:.2f} s after the freeze; {woke_fs} failsafe ticks on waking; |e| {err:.3f} m at the end; "
+          f"texts after: {[x for t, x in gcs.texts if t > cont_ns]}")
+
+
+def test_a_killed_follower_is_held_safe_and_its_restart_returns_to_the_slot(tmp_path):
+    """kill -9 the follower, start it again 2.5 s later: the plant zeroes the dead vessel's thrust
+    within cmd_timeout_s and holds it until the new process commands (a new epoch, taken at
+    once); the killed run's MCAP loses <= 1 s (flush interval 0.25 s); the restarted follower
+    passes its pre-arm checks and arms on its own, leaves any start-up failsafe on its own, never
+    commands a non-finite value, and holds its slot again."""
+    gcs_port = free_port()
+    zport, peer, logs, lead, foll = leader_and_follower(tmp_path, "realtime", gcs_port, slot_m=SLOT_M)
+    gcs = GcsBeats(gcs_port)
+    plant = start_plant(zport, "--scenario", "paper-line", "--mcap", str(logs / "plant.mcap"))
+    aps = []
+    try:
+        aps = [start_autopilot(lead), start_autopilot(foll)]
+        time.sleep(SETTLE_S)
+        kill_ns = time.time_ns()
+        os.kill(aps[1].pid, signal.SIGKILL)
+        aps[1].wait(10)
+        time.sleep(OUTAGE_S)
+        aps[1] = start_autopilot(foll)
+        ready_ns = time.time_ns()
+        time.sleep(BACK_S)
+        assert all(p.poll() is None for p in (plant, *aps)), "every process alive"
+    finally:
+        rcs = [stop(a, signal.SIGINT)[0] for a in aps]
+        stop(plant, signal.SIGINT)
+        gcs.close()
+    assert rcs == [0, 0]
+    zeroed_s = _check_held_safe(_plant_applied(logs / "plant.mcap"), kill_ns, ready_ns)
+    killed, klog = _check_follower_log(logs / "autopilot-2.mcap")
+    lost_s = (kill_ns - killed[-1][0]) * 1e-9
+    assert not klog.complete and 0.0 <= lost_s <= 1.0, f"{lost_s:.3f} s of log lost at the kill"
+    status, _ = _check_follower_log(logs / "autopilot-2-r1.mcap")
+    assert status[0][0] > kill_ns
+    _check_beats_recover(gcs.beats, ready_ns, 5.0)
+    armed = [t for t, _, a in gcs.beats if t > ready_ns and a]
+    assert armed, "the restarted follower armed on its own (arm_on_start, once its pre-arm checks passed)"
+    late_fs = [t for t, s in status if s.failsafe and t > ready_ns + 5e9]
+    assert not late_fs, "start-up failsafe left within 5 s"
+    err = _check_back_in_slot(status, "after the restart")
+    print(f"zeroed {zeroed_s:.2f} s after the kill; {lost_s:.3f} s of log lost; armed "
+          f"{(armed[0] - ready_ns) * 1e-9:.2f} s after ready; |e| {err:.3f} m at the end")
+
+
+FS_LEAD_TMO_S, FS_GRACE_S = 1.0, 3.0  # the defaults
+LEADER_OUTAGE_S = FS_LEAD_TMO_S + FS_GRACE_S + 1.5  # through the continue phase into the hold
+
+
+def test_a_frozen_leader_engages_the_continue_failsafe_then_hold_and_the_follower_leaves_it_on_its_own(tmp_path):
+    """FS_LEAD_ACT = 2 (continue), the leader SIGSTOPed for 5.5 s: the follower enters its
+    leader-lost failsafe within FS_LEAD_TMO_S, tells the GCS (STATUSTEXT CRITICAL once,
+    HEARTBEAT CRITICAL), flies on the leader's last motion for FS_GRACE_S and then holds; after
+    SIGCONT it leaves the failsafe on its own ("leader back", ACTIVE) and holds its slot again.
+    (test_zenoh_garbage_... covers the hold action with a 2 s freeze.)"""
+    from autopilot.msgs import ActuatorCommand, CommandMode
+    from gcs_tools.mcap_files import McapLog
+    from pymavlink.dialects.v20 import common as mav
+
+    gcs_port = free_port()
+    zport, peer, logs, lead, foll = leader_and_follower(tmp_path, "realtime", gcs_port, slot_m=SLOT_M)
+    foll.write_text(foll.read_text().replace("[params]\n", "[params]\nFS_LEAD_ACT = 2\n"))
+    gcs = GcsBeats(gcs_port)
+    plant = start_plant(zport, "--scenario", "paper-line", "--mcap", str(logs / "plant.mcap"))
+    aps = []
+    try:
+        aps = [start_autopilot(lead), start_autopilot(foll)]
+        time.sleep(SETTLE_S)
+        stop_ns = time.time_ns()
+        os.kill(aps[0].pid, signal.SIGSTOP)
+        time.sleep(LEADER_OUTAGE_S)
+        os.kill(aps[0].pid, signal.SIGCONT)
+        cont_ns = time.time_ns()
+        time.sleep(BACK_S)
+        assert all(p.poll() is None for p in (plant, *aps)), "every process alive"
+    finally:
+        for p in aps:
+            os.kill(p.pid, signal.SIGCONT) if p.poll() is None else None
+        rcs = [stop(a, signal.SIGINT)[0] for a in aps]
+        stop(plant, signal.SIGINT)
+        gcs.close()
+    assert rcs == [0, 0]
+    status, lg = _check_follower_log(logs / "autopilot-2.mcap")
+    assert lg.metadata["params"]["FS_LEAD_ACT"] == "2"
+    on = [t for t, s in status if s.failsafe and t > stop_ns]
+    entered_s = (on[0] - stop_ns) * 1e-9 if on else math.inf
+    # the last fix came up to a telemetry period before the freeze: not early, not late
+    assert FS_LEAD_TMO_S - 0.25 <= entered_s <= FS_LEAD_TMO_S + 0.2, f"failsafe {entered_s:.2f} s after the freeze"
+    modes = [(m.log_time, ActuatorCommand.FromString(m.data).mode) for _, _, m in lg.messages({"usv/2/cmd"})]
+    during = [(t, mode) for t, mode in modes if on[0] <= t < cont_ns]
+    hold = [t for t, mode in during if mode == CommandMode.COMMAND_MODE_HOLD]
+    assert hold, "held after the grace"
+    cont_s = (hold[0] - on[0]) * 1e-9
+    assert abs(cont_s - FS_GRACE_S) < 0.25, f"continued on the last leader motion for {cont_s:.2f} s"
+    assert all(mode == CommandMode.COMMAND_MODE_FORMATION for t, mode in during if t < hold[0]), "continue phase"
+    assert all(mode == CommandMode.COMMAND_MODE_HOLD for t, mode in during if t >= hold[0]), "then hold"
+    late = [t for t, s in status if s.failsafe and t > cont_ns + 3e9]
+    assert not late, f"failsafe left within 3 s of the leader's return ({(late[-1] - cont_ns) * 1e-9:.1f} s)"
+    texts = [(t, x) for t, x in gcs.texts if t > stop_ns]
+    assert sum(x == "FAILSAFE leader lost: CONTINUE" for _, x in texts) == 1, texts
+    back = [t for t, x in texts if x.startswith("leader back")]
+    assert len(back) == 1 and cont_ns < back[0] < cont_ns + 3e9, texts
+    crit = [t for t, st, _ in gcs.beats if on[0] + 0.3e9 < t < cont_ns - 0.1e9]
+    assert crit and all(st == mav.MAV_STATE_CRITICAL for t, st, _ in gcs.beats if t in crit), "HEARTBEAT CRITICAL"
+    _check_beats_recover(gcs.beats, cont_ns, 3.0)
+    err = _check_back_in_slot(status, "after the leader's return")
+    print(f"failsafe {entered_s:.2f} s after the freeze, continued {cont_s:.2f} s then hold; left "
+          f"{(back[0] - cont_ns) * 1e-9:.2f} s after SIGCONT; |e| {err:.3f} m at the end")
