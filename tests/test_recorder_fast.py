@@ -34,3 +34,42 @@ def test_fast_writer_bytes_equal_mcap_writer():
 def test_fast_writer_takes_its_fast_path():
     w = _FastWriter(io.BytesIO(), chunk_size=1024)
     assert w._fast is not None, "mcap's Writer internals moved: the recorder fell back to the slow path"
+
+
+def _write_until(rec, cond, timeout_s: float = 5.0) -> None:
+    import time
+
+    from autopilot.msgs import ControllerStatus
+
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end and not cond():
+        rec.write("usv/2/status", ControllerStatus(seq=1), 1)
+        time.sleep(0.002)
+
+
+def test_the_recorder_syncs_flushed_data_to_the_disk_and_a_failed_sync_stops_recording(tmp_path, monkeypatch):
+    """fdatasync runs on the recorder's own thread after flushes (a killed process keeps the page
+    cache, a failing disk does not); when it fails, recording stops as on a failed write: once,
+    told through on_fail, the loop's write never raising."""
+    import errno
+    import os
+
+    import autopilot.recorder as recorder
+
+    synced, real = [], os.fdatasync
+    monkeypatch.setattr(recorder.os, "fdatasync", lambda fd: (synced.append(fd), real(fd)))
+    rec = recorder.McapRecorder(tmp_path / "a.mcap", flush_interval_s=0.01, sync_interval_s=0.02)
+    _write_until(rec, lambda: len(synced) >= 3)
+    assert len(synced) >= 3 and not rec.closed
+    rec.close()
+
+    def fail(fd):
+        raise OSError(errno.EIO, "Input/output error")
+
+    monkeypatch.setattr(recorder.os, "fdatasync", fail)
+    told = []
+    rec = recorder.McapRecorder(tmp_path / "b.mcap", flush_interval_s=0.01, sync_interval_s=0.02)
+    rec.on_fail = told.append
+    _write_until(rec, lambda: rec.closed)
+    assert rec.closed and rec.failed == "Input/output error" and told == ["Input/output error"]
+    rec.close()  # nothing left to do: no raise
