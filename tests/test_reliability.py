@@ -186,7 +186,6 @@ def test_zenoh_garbage_on_every_key_and_frozen_processes_fail_safe_and_recover(t
 SETTLE_S = 18.0  # wall s from the follower's start to its slot held (paper-line, real time: ~16 s measured)
 OUTAGE_S = 2.5  # the follower silent: 5x the plant's cmd_timeout_s (0.5 s in paper-line)
 CMD_TIMEOUT_S = 0.5
-STALE_MARGIN_S = 0.3  # the plant's check runs each physics tick; a loaded machine delays it a little
 BACK_S = 20.0  # wall s after the outage for the slot to be held again
 
 
@@ -224,27 +223,32 @@ class GcsBeats:
 
 
 def _plant_applied(plant_mcap, vid: int = 2):
+    """(wall ns, sim ns, stale, seq of the held command, tau_u, tau_r) per plant tick."""
     from autopilot.msgs import ActuatorCommand, CommandMode
     from gcs_tools.mcap_files import McapLog
 
     out = []
     for _, _, m in McapLog(plant_mcap).messages({f"usv/{vid}/cmd_applied"}):
         c = ActuatorCommand.FromString(m.data)
-        out.append((m.log_time, c.mode == CommandMode.COMMAND_MODE_STOP, c.tau_u_n, c.tau_r_nm))
+        out.append((m.log_time, m.publish_time, c.mode == CommandMode.COMMAND_MODE_STOP, c.seq, c.tau_u_n, c.tau_r_nm))
     return out
 
 
 def _check_held_safe(applied, silent_ns: int, back_ns: int) -> float:
-    """The plant zeroes a silent vessel's thrust after cmd_timeout_s and holds it zero until the
-    autopilot speaks again; returns the s from silence to the zeroed command."""
-    assert all(math.isfinite(u) and math.isfinite(r) for _, _, u, r in applied), "no non-finite applied command"
-    stale = [t for t, stop, _, _ in applied if stop and t > silent_ns]
-    assert stale, "the plant never zeroed the silent vessel's command"
-    zeroed_s = (stale[0] - silent_ns) * 1e-9
-    assert zeroed_s <= CMD_TIMEOUT_S + STALE_MARGIN_S, f"zeroed {zeroed_s:.2f} s after the vessel went silent"
-    held = [(stop, u, r) for t, stop, u, r in applied if stale[0] <= t <= back_ns - 100_000_000]
-    assert held and all(stop and u == 0.0 and r == 0.0 for stop, u, r in held), "held at zero thrust while silent"
-    resumed = [t for t, stop, _, _ in applied if t > back_ns and not stop]
+    """The plant zeroes a silent vessel's thrust cmd_timeout_s (sim time) after the last command
+    it took, and holds it zero until the autopilot speaks again; returns that delay (sim s).
+    Judged in the plant's sim time, tick to tick: a plant the loaded machine slows down runs
+    its timeout in sim time as well."""
+    assert all(math.isfinite(u) and math.isfinite(r) for *_, u, r in applied), "no non-finite applied command"
+    k = next((i for i, a in enumerate(applied) if a[2] and a[0] > silent_ns), None)
+    assert k is not None, "the plant never zeroed the silent vessel's command"
+    assert (applied[k][0] - silent_ns) * 1e-9 < 2.0, "zeroed promptly (wall time)"
+    taken_ns = min(a[1] for a in applied[:k] if a[3] == applied[k][3] and not a[2])  # the last command, taken
+    zeroed_s = (applied[k][1] - taken_ns) * 1e-9
+    assert CMD_TIMEOUT_S <= zeroed_s <= CMD_TIMEOUT_S + 0.01, f"zeroed {zeroed_s:.3f} s (sim) after the last command"
+    held = [a for a in applied[k:] if a[0] <= back_ns - 100_000_000]
+    assert held and all(stop and u == 0.0 and r == 0.0 for _, _, stop, _, u, r in held), "held at zero while silent"
+    resumed = [a[0] for a in applied[k:] if a[0] > back_ns and not a[2]]
     assert resumed and (resumed[0] - back_ns) * 1e-9 < 2.0, "the plant takes its commands again"
     return zeroed_s
 
@@ -264,18 +268,21 @@ def _check_follower_log(path, limits_from=None):
     return status, lg
 
 
-def _check_back_in_slot(status, what: str) -> float:
-    last = [s for t, s in status if t > status[-1][0] - 3e9]
+def _check_back_in_slot(status, what: str, until_ns: int) -> float:
+    """|e| < BACK_IN_SLOT_M and no failsafe over the 3 s before until_ns (the test's end)."""
+    last = [s for t, s in status if until_ns - 3e9 < t < until_ns]
     err = max(abs(s.dist_m - SLOT_M) for s in last)
     assert err < BACK_IN_SLOT_M and not any(s.failsafe for s in last), f"{what}: back in the slot? |e| {err:.3f} m"
     return err
 
 
-def _check_beats_recover(beats, since_ns: int, within_s: float) -> None:
-    """After since_ns the heartbeats are ACTIVE and armed again within within_s, and stay so."""
+def _check_beats_recover(beats, since_ns: int, within_s: float, until_ns: int) -> None:
+    """After since_ns the heartbeats are ACTIVE and armed again within within_s, and stay so until
+    until_ns (the test's end, before it stops the processes: the leader stopped first is a
+    leader lost to the follower)."""
     from pymavlink.dialects.v20 import common as mav
 
-    after = [(t, ok and armed) for t, st, armed in beats if t > since_ns for ok in [st == mav.MAV_STATE_ACTIVE]]
+    after = [(t, st == mav.MAV_STATE_ACTIVE and armed) for t, st, armed in beats if since_ns < t < until_ns]
     assert after, "heartbeats after the outage"
     bad = [t for t, good in after if not good]
     if bad:
@@ -304,11 +311,12 @@ def test_a_frozen_follower_is_held_safe_by_the_plant_and_returns_to_its_slot(tmp
         os.kill(aps[1].pid, signal.SIGCONT)
         cont_ns = time.time_ns()
         time.sleep(BACK_S)
+        end_ns = time.time_ns()
         assert all(p.poll() is None for p in (plant, *aps)), "every process alive"
     finally:
         for p in aps:
             os.kill(p.pid, signal.SIGCONT) if p.poll() is None else None  # never leave one stopped
-        rcs = [stop(a, signal.SIGINT)[0] for a in aps]
+        rcs = [stop(a, signal.SIGINT)[0] for a in reversed(aps)]  # the follower first: no leader lost at the end
         stop(plant, signal.SIGINT)
         gcs.close()
     assert rcs == [0, 0]
@@ -320,13 +328,14 @@ def test_a_frozen_follower_is_held_safe_by_the_plant_and_returns_to_its_slot(tmp
     woke = ticks[ticks > cont_ns - 50_000_000]
     assert len(woke) and (woke[0] - cont_ns) * 1e-9 < 0.5, "the loop goes on after SIGCONT"
     assert not ((ticks > stop_ns + 50_000_000) & (ticks < cont_ns - 50_000_000)).any(), "no tick while frozen"
-    late_fs = [t for t, s in status if s.failsafe and t > cont_ns + 3e9]
+    late_fs = [t for t, s in status if s.failsafe and cont_ns + 3e9 < t < end_ns]
     assert not late_fs, f"failsafe left within 3 s of waking ({(late_fs[-1] - cont_ns) * 1e-9:.1f} s)"
-    _check_beats_recover(gcs.beats, cont_ns, 3.0)
-    err = _check_back_in_slot(status, "after the freeze")
+    _check_beats_recover(gcs.beats, cont_ns, 3.0, end_ns)
+    err = _check_back_in_slot(status, "after the freeze", end_ns)
     woke_fs = sum(s.failsafe for t, s in status if cont_ns <= t <= cont_ns + 3e9)
-    print(f"zeroed {zeroed_s:.2f} s after the freeze; {woke_fs} failsafe ticks on waking; |e| {err:.3f} m at the end; "
-          f"texts after: {[x for t, x in gcs.texts if t > cont_ns]}")
+    print(f"zeroed {zeroed_s:.3f} s (sim) after the last command; {woke_fs} failsafe ticks on waking; "
+          f"|e| {err:.3f} m at the end; "
+          f"texts after: {[x for t, x in gcs.texts if cont_ns < t < end_ns]}")
 
 
 def test_a_killed_follower_is_held_safe_and_its_restart_returns_to_the_slot(tmp_path):
@@ -350,9 +359,10 @@ def test_a_killed_follower_is_held_safe_and_its_restart_returns_to_the_slot(tmp_
         aps[1] = start_autopilot(foll)
         ready_ns = time.time_ns()
         time.sleep(BACK_S)
+        end_ns = time.time_ns()
         assert all(p.poll() is None for p in (plant, *aps)), "every process alive"
     finally:
-        rcs = [stop(a, signal.SIGINT)[0] for a in aps]
+        rcs = [stop(a, signal.SIGINT)[0] for a in reversed(aps)]  # the follower first: no leader lost at the end
         stop(plant, signal.SIGINT)
         gcs.close()
     assert rcs == [0, 0]
@@ -362,13 +372,13 @@ def test_a_killed_follower_is_held_safe_and_its_restart_returns_to_the_slot(tmp_
     assert not klog.complete and 0.0 <= lost_s <= 1.0, f"{lost_s:.3f} s of log lost at the kill"
     status, _ = _check_follower_log(logs / "autopilot-2-r1.mcap")
     assert status[0][0] > kill_ns
-    _check_beats_recover(gcs.beats, ready_ns, 5.0)
+    _check_beats_recover(gcs.beats, ready_ns, 5.0, end_ns)
     armed = [t for t, _, a in gcs.beats if t > ready_ns and a]
     assert armed, "the restarted follower armed on its own (arm_on_start, once its pre-arm checks passed)"
-    late_fs = [t for t, s in status if s.failsafe and t > ready_ns + 5e9]
+    late_fs = [t for t, s in status if s.failsafe and ready_ns + 5e9 < t < end_ns]
     assert not late_fs, "start-up failsafe left within 5 s"
-    err = _check_back_in_slot(status, "after the restart")
-    print(f"zeroed {zeroed_s:.2f} s after the kill; {lost_s:.3f} s of log lost; armed "
+    err = _check_back_in_slot(status, "after the restart", end_ns)
+    print(f"zeroed {zeroed_s:.3f} s (sim) after the last command; {lost_s:.3f} s of log lost; armed "
           f"{(armed[0] - ready_ns) * 1e-9:.2f} s after ready; |e| {err:.3f} m at the end")
 
 
@@ -401,37 +411,46 @@ def test_a_frozen_leader_engages_the_continue_failsafe_then_hold_and_the_followe
         os.kill(aps[0].pid, signal.SIGCONT)
         cont_ns = time.time_ns()
         time.sleep(BACK_S)
+        end_ns = time.time_ns()
         assert all(p.poll() is None for p in (plant, *aps)), "every process alive"
     finally:
         for p in aps:
             os.kill(p.pid, signal.SIGCONT) if p.poll() is None else None
-        rcs = [stop(a, signal.SIGINT)[0] for a in aps]
+        rcs = [stop(a, signal.SIGINT)[0] for a in reversed(aps)]  # the follower first: no leader lost at the end
         stop(plant, signal.SIGINT)
         gcs.close()
     assert rcs == [0, 0]
     status, lg = _check_follower_log(logs / "autopilot-2.mcap")
     assert lg.metadata["params"]["FS_LEAD_ACT"] == "2"
-    on = [t for t, s in status if s.failsafe and t > stop_ns]
-    entered_s = (on[0] - stop_ns) * 1e-9 if on else math.inf
+    # each transition at the first tick past its time (judged tick to tick, so a loop the loaded
+    # machine stalls for a moment shifts the tick, not the verdict)
+    ticks = [(t, s.failsafe) for t, s in status if stop_ns < t < cont_ns]
+    on = [t for t, fs in ticks if fs]
+    assert on, "the leader-lost failsafe engaged"
+    last_off = max(t for t, fs in ticks if t < on[0] and not fs)
+    entered_s = (on[0] - stop_ns) * 1e-9
     # the last fix came up to a telemetry period before the freeze: not early, not late
-    assert FS_LEAD_TMO_S - 0.25 <= entered_s <= FS_LEAD_TMO_S + 0.2, f"failsafe {entered_s:.2f} s after the freeze"
+    assert entered_s >= FS_LEAD_TMO_S - 0.25 and (last_off - stop_ns) * 1e-9 <= FS_LEAD_TMO_S + 0.05, \
+        f"failsafe {entered_s:.2f} s after the freeze"
     modes = [(m.log_time, ActuatorCommand.FromString(m.data).mode) for _, _, m in lg.messages({"usv/2/cmd"})]
     during = [(t, mode) for t, mode in modes if on[0] <= t < cont_ns]
     hold = [t for t, mode in during if mode == CommandMode.COMMAND_MODE_HOLD]
     assert hold, "held after the grace"
+    last_cont = max(t for t, mode in during if t < hold[0])
     cont_s = (hold[0] - on[0]) * 1e-9
-    assert abs(cont_s - FS_GRACE_S) < 0.25, f"continued on the last leader motion for {cont_s:.2f} s"
+    assert cont_s >= FS_GRACE_S - 0.05 and (last_cont - on[0]) * 1e-9 <= FS_GRACE_S + 0.05, \
+        f"continued on the last leader motion for {cont_s:.2f} s"
     assert all(mode == CommandMode.COMMAND_MODE_FORMATION for t, mode in during if t < hold[0]), "continue phase"
     assert all(mode == CommandMode.COMMAND_MODE_HOLD for t, mode in during if t >= hold[0]), "then hold"
-    late = [t for t, s in status if s.failsafe and t > cont_ns + 3e9]
+    late = [t for t, s in status if s.failsafe and cont_ns + 3e9 < t < end_ns]
     assert not late, f"failsafe left within 3 s of the leader's return ({(late[-1] - cont_ns) * 1e-9:.1f} s)"
-    texts = [(t, x) for t, x in gcs.texts if t > stop_ns]
+    texts = [(t, x) for t, x in gcs.texts if stop_ns < t < end_ns]
     assert sum(x == "FAILSAFE leader lost: CONTINUE" for _, x in texts) == 1, texts
     back = [t for t, x in texts if x.startswith("leader back")]
     assert len(back) == 1 and cont_ns < back[0] < cont_ns + 3e9, texts
     crit = [t for t, st, _ in gcs.beats if on[0] + 0.3e9 < t < cont_ns - 0.1e9]
     assert crit and all(st == mav.MAV_STATE_CRITICAL for t, st, _ in gcs.beats if t in crit), "HEARTBEAT CRITICAL"
-    _check_beats_recover(gcs.beats, cont_ns, 3.0)
-    err = _check_back_in_slot(status, "after the leader's return")
+    _check_beats_recover(gcs.beats, cont_ns, 3.0, end_ns)
+    err = _check_back_in_slot(status, "after the leader's return", end_ns)
     print(f"failsafe {entered_s:.2f} s after the freeze, continued {cont_s:.2f} s then hold; left "
           f"{(back[0] - cont_ns) * 1e-9:.2f} s after SIGCONT; |e| {err:.3f} m at the end")
