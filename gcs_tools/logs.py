@@ -38,6 +38,15 @@ class FollowerLog:
     files: int = 1  # process starts joined in this log
 
     @property
+    def measured(self) -> np.ndarray:
+        """Ticks that measure the formation: a finite distance from an own state newer than the
+        previous tick's. A tick on the same state (the plant stopped at the end of the run and
+        the loop ticked on until its SIGINT, or the plant stalled) pairs a frozen hull with a
+        leader estimate that moved on: its error is the staleness, not the formation's."""
+        fresh = np.r_[True, np.diff(self.t_s) > 0] if len(self.t_s) else np.zeros(0, bool)
+        return np.isfinite(self.dist_m) & fresh
+
+    @property
     def geometry(self):
         from autopilot.control import Geometry
 
@@ -121,7 +130,7 @@ def metrics_from_logs(log_dir: str | Path, scenario: str = "sitl") -> tuple[dict
     out = {"scenario": scenario, "controller": "autopilot (practical preset unless changed)", "stable": True,
            "vessels": {}, "loop": {}}
     for lg in logs:
-        ok = np.isfinite(lg.dist_m)
+        ok = lg.measured
         g = lg.geometry
         if not ok.any():
             continue

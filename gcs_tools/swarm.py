@@ -192,7 +192,7 @@ def summary_table(log_dir: Path, scenario: str) -> tuple[str, dict, bool]:
     for vid, v in sorted(m["vessels"].items(), key=lambda kv: int(kv[0])):
         lg = finals[int(vid)]
         g = lg.geometry
-        ok = np.isfinite(lg.dist_m)
+        ok = lg.measured
         fd = abs(lg.dist_m[ok][-1] - g.dist_m)
         fa = abs(math.remainder(lg.angle_rad[ok][-1] - g.angle_rad, 2 * math.pi))
         loop = m["loop"][vid]

@@ -327,3 +327,20 @@ def test_a_signed_swarm_never_steers_by_an_unsigned_spoofed_leader(tmp_path):
         counters = {k: int(v) for k, v in lg.metadata["counters"].items()}
         assert counters.get("unsigned_refused", 0) >= 0.9 * sent / 2, (sent, counters)
         assert counters.get("leader_jump", 0) == 0, counters  # refused before the gate: it never saw them
+
+
+def test_ticks_on_a_frozen_own_state_are_not_formation_measurements():
+    """The plant stops at the end of a real-time run and the loop ticks on until its SIGINT: those
+    ticks pair a frozen hull with a leader estimate that moved on (the summary once called such a
+    run's final error 0.3 m, and the steadiness rule 'not converged'); they are left out."""
+    from gcs_tools.logs import FollowerLog
+
+    t = np.r_[np.arange(0.0, 40.0, 0.02), [40.0] * 10]
+    dist = np.r_[np.full(2001, 6.0), 6.0 + 0.025 * np.arange(1, 10)]  # the plant's last step at t = 40 s, then frozen
+    dist[100] = np.nan
+    z = np.zeros((len(t), 6))
+    lg = FollowerLog(2, "follower", t, dist, np.zeros(len(t)), z, z[:, :2], z, np.zeros(len(t)), np.zeros(len(t)),
+                     np.zeros(len(t)), np.zeros(len(t), bool))
+    m = lg.measured
+    assert m.sum() == 2000 - 1 + 1  # every tick up to the plant's last step (t = 40 s, once), not the NaN
+    assert np.all(dist[m] == 6.0) and not m[-9:].any()

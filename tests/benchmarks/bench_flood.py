@@ -22,6 +22,7 @@ import subprocess
 import sys
 import tempfile
 import multiprocessing as mp
+import os
 import time
 from pathlib import Path
 
@@ -74,6 +75,10 @@ def run_level(rate: float, followers: int, seconds: float, instance: int, pool: 
         if rate > 0:
             for pr in procs:
                 pr.start()
+        pids = json.loads((log / "pids.json").read_text())
+        cpu0, w0 = _cpu_s(pids), time.monotonic()
+        time.sleep(seconds * 0.8)  # real time: the run lasts `seconds`; sample before the processes exit
+        cpu1, w1 = _cpu_s(pids), time.monotonic()
         out, err = sw.communicate(timeout=seconds * 3 + 120)
         stop.set()
         if rate > 0:
@@ -85,6 +90,10 @@ def run_level(rate: float, followers: int, seconds: float, instance: int, pool: 
         counters = _counters(log, followers)
     if sw.returncode != 0:
         print(f"swarm exit {sw.returncode}:\n{err[-3000:]}", file=sys.stderr)
+    share = {n: (cpu1[n] - cpu0[n]) / (w1 - w0) for n in cpu0 if n in cpu1}
+    foll = [v for n, v in share.items() if n.startswith("autopilot ") and n != "autopilot 1"]
+    if not_converged := [line for line in out.splitlines() if line.strip()[:1].isdigit() and line.rstrip().endswith("NO")]:
+        print("not converged:\n" + "\n".join(not_converged), file=sys.stderr)
     rows = [line.split() for line in out.splitlines() if line.strip()[:1].isdigit()]
     converged = sum(r[-1] == "yes" for r in rows)
     p99 = [v["lateness_p99_ms"] for v in m["loop"].values()]
@@ -92,7 +101,21 @@ def run_level(rate: float, followers: int, seconds: float, instance: int, pool: 
             "followers": followers, "converged": converged, "lateness_p99_ms_median": float(np.median(p99)),
             "lateness_p99_ms_worst": float(np.max(p99)),
             "overruns": int(sum(v["overruns"] for v in m["loop"].values())), "swarm_exit": sw.returncode,
-            "signed": signed, "follower_counters": counters}
+            "signed": signed, "follower_cpu_share_median": float(np.median(foll)) if foll else float("nan"),
+            "plant_cpu_share": share.get("plant", float("nan")), "follower_counters": counters}
+
+
+def _cpu_s(pids: dict) -> dict:
+    """CPU seconds (user + system) used so far by each of the swarm's processes still alive."""
+    tick = os.sysconf("SC_CLK_TCK")
+    out = {}
+    for name, pid in pids.items():
+        try:
+            fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        out[name] = (int(fields[11]) + int(fields[12])) / tick
+    return out
 
 
 def _counters(log: Path, followers: int) -> dict:
@@ -102,7 +125,10 @@ def _counters(log: Path, followers: int) -> dict:
     out = {}
     for vid in range(2, 2 + followers):
         try:
-            out[vid] = {k: int(v) for k, v in McapLog(log / f"autopilot-{vid}.mcap").metadata["counters"].items()}
+            lg = McapLog(log / f"autopilot-{vid}.mcap")
+            for _ in lg.messages({"none"}):  # the metadata is read with the messages
+                pass
+            out[vid] = {k: int(v) for k, v in lg.metadata["counters"].items()}
         except (OSError, KeyError, ValueError) as exc:
             out[vid] = {"error": str(exc)}
     return out
@@ -122,11 +148,13 @@ def main() -> int:
     for i, level in enumerate(float(x) for x in a.levels.split(",")):
         results.append(run_level(level, a.followers, a.seconds, 40 + i, pool, not a.unsigned))
         print(results[-1], file=sys.stderr, flush=True)
-    print("| flood / vessel (asked → achieved, frames/s) | converged | lateness p99 ms (median, worst) | overruns |")
-    print("|---|---|---|---|")
+    print("| flood / vessel (asked → achieved, frames/s) | converged | lateness p99 ms (median, worst) | overruns "
+          "| follower CPU (cores, median) | plant CPU (cores) |")
+    print("|---|---|---|---|---|---|")
     for r in results:
         print(f"| {r['flood_per_vessel_hz']:.0f} → {r['achieved_per_vessel_hz']:.0f} | {r['converged']}/{r['followers']} "
-              f"| {r['lateness_p99_ms_median']:.2f}, {r['lateness_p99_ms_worst']:.2f} | {r['overruns']} |")
+              f"| {r['lateness_p99_ms_median']:.2f}, {r['lateness_p99_ms_worst']:.2f} | {r['overruns']} "
+              f"| {r['follower_cpu_share_median']:.3f} | {r['plant_cpu_share']:.3f} |")
     if a.json:
         Path(a.json).write_text(json.dumps(results, indent=1) + "\n")
     return 0
