@@ -11,13 +11,18 @@ endpoint), so full lists are paced: at most one per ``PARAM_LIST_MIN_INTERVAL_S`
 A request inside that interval is not dropped but coalesced into one deferred list, sent by
 ``poll`` when the interval has passed (counted in param_list_coalesced). A GCS that asks twice
 still gets its list; a flood of requests gets one list per interval.
+
+A list is streamed, not sent at once: ``poll`` (every loop tick) sends the next
+``PARAM_LIST_PER_TICK`` values, as ArduPilot queues its parameter sends. Sent at once, one list
+(86 values packed for every endpoint: 3.6 ms) was a stall of the loop once a second under a
+flood of requests, the p99 of its lateness.
 """
 
 from __future__ import annotations
 
 import logging
 import math
-from collections import Counter
+from collections import Counter, deque
 from typing import Callable
 
 from pymavlink.dialects.v20 import common as mav
@@ -30,6 +35,8 @@ log = logging.getLogger("usv-autopilot")
 # Wall-clock spacing of full parameter lists (s): a GCS needs one list per connection; ground
 # stations retry after 1-3 s (MAVProxy's fetch_check, QGC's 3 s), so 1 s never delays a real one.
 PARAM_LIST_MIN_INTERVAL_S = 1.0
+# PARAM_VALUEs sent per loop tick while a list is out (~0.4 ms of packing): 86 in 9 ticks, 0.18 s at 50 Hz.
+PARAM_LIST_PER_TICK = 10
 
 
 class ParamProtocol:
@@ -45,24 +52,27 @@ class ParamProtocol:
         self.on_param_change = on_param_change
         self._last_list_s = -math.inf
         self._list_pending = False
+        self._queue: deque[int] = deque()  # indices of the list being streamed
 
     def request_list(self, now_s: float) -> None:
         """PARAM_REQUEST_LIST at wall time now_s: the list now, or one deferred list (see top)."""
         if now_s - self._last_list_s >= PARAM_LIST_MIN_INTERVAL_S:
-            self._send_list(now_s)
+            self._start_list(now_s)
         else:
             self.counters["param_list_coalesced"] += 1
             self._list_pending = True
 
     def poll(self, now_s: float) -> None:
-        """Send the deferred list once its interval has passed (called from the vehicle's ticks)."""
+        """Every loop tick: start the deferred list once its interval has passed, and send the
+        next PARAM_LIST_PER_TICK values of the list being streamed."""
         if self._list_pending and now_s - self._last_list_s >= PARAM_LIST_MIN_INTERVAL_S:
-            self._send_list(now_s)
+            self._start_list(now_s)
+        for _ in range(min(PARAM_LIST_PER_TICK, len(self._queue))):
+            self._param_value(self._queue.popleft())
 
-    def _send_list(self, now_s: float) -> None:
+    def _start_list(self, now_s: float) -> None:
         self._last_list_s, self._list_pending = now_s, False
-        for i in range(len(ALL_PARAMS)):
-            self._param_value(i)
+        self._queue = deque(range(len(ALL_PARAMS)))
 
     def request_read(self, msg) -> None:
         if msg.param_index >= 0:

@@ -305,15 +305,20 @@ def test_param_list_requests_are_paced_not_amplified(tmp_path):
     from autopilot.mavlink_params import PARAM_LIST_MIN_INTERVAL_S
     from autopilot.param_store import ALL_PARAMS
 
+    from autopilot.mavlink_params import PARAM_LIST_PER_TICK
+
     v, sink, _ = _vehicle(tmp_path)
     for _ in range(50):
         v.handle(wire(GCS.param_request_list_encode(7, 1)), 0.0)
     n = len(ALL_PARAMS)
-    assert len(sink.of("PARAM_VALUE")) == n, "one list at once, the other 49 coalesced"
     assert v.counters["param_list_coalesced"] == 49
-    v.params.poll(time.monotonic())  # the interval has not passed: still one list
-    assert len(sink.of("PARAM_VALUE")) == n
-    v.params.poll(time.monotonic() + PARAM_LIST_MIN_INTERVAL_S)  # the deferred list, once
-    v.params.poll(time.monotonic() + 5 * PARAM_LIST_MIN_INTERVAL_S)
+    t0 = time.monotonic()
+    for k in range(1, n):  # ticks inside the interval: the one list, streamed a few values a tick
+        v.params.poll(t0)
+        assert len(sink.of("PARAM_VALUE")) == min(n, k * PARAM_LIST_PER_TICK), "never more than a tick's share"
+    assert [m.param_index for m in sink.of("PARAM_VALUE")] == list(range(n)), "one whole list, the other 49 coalesced"
+    v.params.poll(t0 + PARAM_LIST_MIN_INTERVAL_S)  # the deferred list starts, once
+    for _ in range(n):
+        v.params.poll(t0 + 5 * PARAM_LIST_MIN_INTERVAL_S)
     values = sink.of("PARAM_VALUE")
     assert len(values) == 2 * n and [m.param_index for m in values[n:]] == list(range(n))
