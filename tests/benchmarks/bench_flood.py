@@ -76,6 +76,7 @@ def run_level(rate: float, followers: int, seconds: float, instance: int, pool: 
             for pr in procs:
                 pr.start()
         pids = json.loads((log / "pids.json").read_text())
+        pids.update({f"sender {i}": pr.pid for i, pr in enumerate(procs) if pr.pid is not None})
         cpu0, w0 = _cpu_s(pids), time.monotonic()
         time.sleep(seconds * 0.8)  # real time: the run lasts `seconds`; sample before the processes exit
         cpu1, w1 = _cpu_s(pids), time.monotonic()
@@ -102,7 +103,9 @@ def run_level(rate: float, followers: int, seconds: float, instance: int, pool: 
             "lateness_p99_ms_worst": float(np.max(p99)),
             "overruns": int(sum(v["overruns"] for v in m["loop"].values())), "swarm_exit": sw.returncode,
             "signed": signed, "follower_cpu_share_median": float(np.median(foll)) if foll else float("nan"),
-            "plant_cpu_share": share.get("plant", float("nan")), "follower_counters": counters}
+            "plant_cpu_share": share.get("plant", float("nan")),
+            "sender_cpu_share": sum(v for n, v in share.items() if n.startswith("sender ")),
+            "total_cpu_share": sum(share.values()), "follower_counters": counters}
 
 
 def _cpu_s(pids: dict) -> dict:
@@ -149,12 +152,13 @@ def main() -> int:
         results.append(run_level(level, a.followers, a.seconds, 40 + i, pool, not a.unsigned))
         print(results[-1], file=sys.stderr, flush=True)
     print("| flood / vessel (asked → achieved, frames/s) | converged | lateness p99 ms (median, worst) | overruns "
-          "| follower CPU (cores, median) | plant CPU (cores) |")
-    print("|---|---|---|---|---|---|")
+          "| follower CPU (cores, median) | plant CPU (cores) | flood senders CPU (cores) | all (cores, of 2) |")
+    print("|---|---|---|---|---|---|---|---|")
     for r in results:
         print(f"| {r['flood_per_vessel_hz']:.0f} → {r['achieved_per_vessel_hz']:.0f} | {r['converged']}/{r['followers']} "
               f"| {r['lateness_p99_ms_median']:.2f}, {r['lateness_p99_ms_worst']:.2f} | {r['overruns']} "
-              f"| {r['follower_cpu_share_median']:.3f} | {r['plant_cpu_share']:.3f} |")
+              f"| {r['follower_cpu_share_median']:.3f} | {r['plant_cpu_share']:.3f} | {r['sender_cpu_share']:.2f} "
+              f"| {r['total_cpu_share']:.2f} |")
     if a.json:
         Path(a.json).write_text(json.dumps(results, indent=1) + "\n")
     return 0
