@@ -266,16 +266,9 @@ def _mount_small_tmpfs(path, size: str) -> bool:
     return p.returncode == 0
 
 
-def test_a_full_log_disk_degrades_the_log_not_control(tmp_path):
-    """The follower's log dir is a 64 KiB tmpfs: when it fills, recording stops with an ERROR
-    STATUSTEXT and SYS_STATUS LOGGING unhealthy, while the commands, heartbeats and SIGINT go on
-    (every tick used to fail: zero command; and SIGINT hung in close)."""
-    import pytest
-    from pymavlink.dialects.v20 import common as mav
-
-    disk = tmp_path / "disk"
-    if not _mount_small_tmpfs(disk, "64k"):
-        pytest.skip("mounting a tmpfs is not permitted here (needs root / CAP_SYS_ADMIN)")
+def _follower_logging_to(tmp_path, disk):
+    """A virtual leader logging to tmp_path/logs and a follower whose log dir is ``disk`` (its
+    parameters beside the leader's), and the follower's GCS: (zenoh port, gcs, logs, lead, foll)."""
     zport, gcs_port, peer = free_port(), free_port(), free_port()
     logs = tmp_path / "logs"
     logs.mkdir()
@@ -286,6 +279,20 @@ def test_a_full_log_disk_degrades_the_log_not_control(tmp_path):
                                [f"udpout:127.0.0.1:{gcs_port}", f"udpin:127.0.0.1:{peer}"], zport, "realtime", disk,
                                {"FORM_DIST_M": 5.0, "FORM_ANG_DEG": 90.0})
     foll.write_text(foll.read_text().replace(f"{disk}/params-2.json", f"{logs}/params-2.json"))
+    return zport, gcs, logs, lead, foll
+
+
+def test_a_full_log_disk_degrades_the_log_not_control(tmp_path):
+    """The follower's log dir is a 64 KiB tmpfs: when it fills, recording stops with an ERROR
+    STATUSTEXT and SYS_STATUS LOGGING unhealthy, while the commands, heartbeats and SIGINT go on
+    (every tick used to fail: zero command; and SIGINT hung in close)."""
+    import pytest
+    from pymavlink.dialects.v20 import common as mav
+
+    disk = tmp_path / "disk"
+    if not _mount_small_tmpfs(disk, "64k"):
+        pytest.skip("mounting a tmpfs is not permitted here (needs root / CAP_SYS_ADMIN)")
+    zport, gcs, logs, lead, foll = _follower_logging_to(tmp_path, disk)
     plant = start_plant(zport, "--scenario", "paper-line", "--mcap", str(logs / "plant.mcap"))
     aps = []
     try:
@@ -497,16 +504,7 @@ def test_a_log_disk_that_turns_read_only_degrades_the_log_not_control(tmp_path):
     sysfs = _mount_ext4_image(tmp_path / "disk.img", disk)
     if sysfs is None:
         pytest.skip("a loop-device ext4 with trigger_fs_error is not permitted here (needs root, losetup, mkfs.ext4)")
-    zport, gcs_port, peer = free_port(), free_port(), free_port()
-    logs = tmp_path / "logs"
-    logs.mkdir()
-    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255, dialect="common")
-    lead = write_vessel_config(tmp_path / "v1.toml", 1, "virtual-leader", [f"udpout:127.0.0.1:{peer}"], zport,
-                               "realtime", logs, {})
-    foll = write_vessel_config(tmp_path / "v2.toml", 2, "follower",
-                               [f"udpout:127.0.0.1:{gcs_port}", f"udpin:127.0.0.1:{peer}"], zport, "realtime", disk,
-                               {"FORM_DIST_M": 5.0, "FORM_ANG_DEG": 90.0})
-    foll.write_text(foll.read_text().replace(f"{disk}/params-2.json", f"{logs}/params-2.json"))
+    zport, gcs, logs, lead, foll = _follower_logging_to(tmp_path, disk)
     plant = start_plant(zport, "--scenario", "paper-line", "--mcap", str(logs / "plant.mcap"))
     status = StatusWatch(zport)
     aps = []

@@ -292,14 +292,18 @@ def _check_beats_recover(beats, since_ns: int, within_s: float, until_ns: int) -
     assert after[-1][1], "ACTIVE and armed at the end"
 
 
-def test_a_frozen_follower_is_held_safe_by_the_plant_and_returns_to_its_slot(tmp_path):
-    """SIGSTOP the follower for 2.5 s (5x the plant's cmd_timeout_s), then SIGCONT: the plant
-    zeroes its thrust within cmd_timeout_s and holds it there while the follower is silent; the
-    follower resumes on its own (any failsafe or stale-state alarm it raises on waking is left
-    within 3 s, armed throughout), loses no log, never commands a non-finite value, and holds
-    its slot again."""
+LEADER, FOLLOWER = 0, 1  # which process _run_with_a_freeze stops
+
+
+def _run_with_a_freeze(tmp_path, frozen: int, outage_s: float, follower_params: str = ""):
+    """Plant, leader and follower in real time; after SETTLE_S the LEADER or FOLLOWER process is
+    SIGSTOPped for outage_s, SIGCONTed, and runs BACK_S more. Every process alive to the end and
+    exiting 0 (the follower stopped first: no leader lost at the end). Returns (logs dir, the GCS's
+    beats and texts, stop, cont and end wall ns)."""
     gcs_port = free_port()
     zport, peer, logs, lead, foll = leader_and_follower(tmp_path, "realtime", gcs_port, slot_m=SLOT_M)
+    if follower_params:
+        foll.write_text(foll.read_text().replace("[params]\n", "[params]\n" + follower_params))
     gcs = GcsBeats(gcs_port)
     plant = start_plant(zport, "--scenario", "paper-line", "--mcap", str(logs / "plant.mcap"))
     aps = []
@@ -307,9 +311,9 @@ def test_a_frozen_follower_is_held_safe_by_the_plant_and_returns_to_its_slot(tmp
         aps = [start_autopilot(lead), start_autopilot(foll)]
         time.sleep(SETTLE_S)
         stop_ns = time.time_ns()
-        os.kill(aps[1].pid, signal.SIGSTOP)
-        time.sleep(OUTAGE_S)
-        os.kill(aps[1].pid, signal.SIGCONT)
+        os.kill(aps[frozen].pid, signal.SIGSTOP)
+        time.sleep(outage_s)
+        os.kill(aps[frozen].pid, signal.SIGCONT)
         cont_ns = time.time_ns()
         time.sleep(BACK_S)
         end_ns = time.time_ns()
@@ -317,10 +321,20 @@ def test_a_frozen_follower_is_held_safe_by_the_plant_and_returns_to_its_slot(tmp
     finally:
         for p in aps:
             os.kill(p.pid, signal.SIGCONT) if p.poll() is None else None  # never leave one stopped
-        rcs = [stop(a, signal.SIGINT)[0] for a in reversed(aps)]  # the follower first: no leader lost at the end
+        rcs = [stop(a, signal.SIGINT)[0] for a in reversed(aps)]
         stop(plant, signal.SIGINT)
         gcs.close()
     assert rcs == [0, 0]
+    return logs, gcs, stop_ns, cont_ns, end_ns
+
+
+def test_a_frozen_follower_is_held_safe_by_the_plant_and_returns_to_its_slot(tmp_path):
+    """SIGSTOP the follower for 2.5 s (5x the plant's cmd_timeout_s), then SIGCONT: the plant
+    zeroes its thrust within cmd_timeout_s and holds it there while the follower is silent; the
+    follower resumes on its own (any failsafe or stale-state alarm it raises on waking is left
+    within 3 s, armed throughout), loses no log, never commands a non-finite value, and holds
+    its slot again."""
+    logs, gcs, stop_ns, cont_ns, end_ns = _run_with_a_freeze(tmp_path, FOLLOWER, OUTAGE_S)
     zeroed_s = _check_held_safe(_plant_applied(logs / "plant.mcap"), stop_ns, cont_ns)
     status, _ = _check_follower_log(logs / "autopilot-2.mcap")
     ticks = np.array([t for t, _ in status])
@@ -394,33 +408,9 @@ def test_a_frozen_leader_engages_the_continue_failsafe_then_hold_and_the_followe
     SIGCONT it leaves the failsafe on its own ("leader back", ACTIVE) and holds its slot again.
     (test_zenoh_garbage_... covers the hold action with a 2 s freeze.)"""
     from autopilot.msgs import ActuatorCommand, CommandMode
-    from gcs_tools.mcap_files import McapLog
     from pymavlink.dialects.v20 import common as mav
 
-    gcs_port = free_port()
-    zport, peer, logs, lead, foll = leader_and_follower(tmp_path, "realtime", gcs_port, slot_m=SLOT_M)
-    foll.write_text(foll.read_text().replace("[params]\n", "[params]\nFS_LEAD_ACT = 2\n"))
-    gcs = GcsBeats(gcs_port)
-    plant = start_plant(zport, "--scenario", "paper-line", "--mcap", str(logs / "plant.mcap"))
-    aps = []
-    try:
-        aps = [start_autopilot(lead), start_autopilot(foll)]
-        time.sleep(SETTLE_S)
-        stop_ns = time.time_ns()
-        os.kill(aps[0].pid, signal.SIGSTOP)
-        time.sleep(LEADER_OUTAGE_S)
-        os.kill(aps[0].pid, signal.SIGCONT)
-        cont_ns = time.time_ns()
-        time.sleep(BACK_S)
-        end_ns = time.time_ns()
-        assert all(p.poll() is None for p in (plant, *aps)), "every process alive"
-    finally:
-        for p in aps:
-            os.kill(p.pid, signal.SIGCONT) if p.poll() is None else None
-        rcs = [stop(a, signal.SIGINT)[0] for a in reversed(aps)]  # the follower first: no leader lost at the end
-        stop(plant, signal.SIGINT)
-        gcs.close()
-    assert rcs == [0, 0]
+    logs, gcs, stop_ns, cont_ns, end_ns = _run_with_a_freeze(tmp_path, LEADER, LEADER_OUTAGE_S, "FS_LEAD_ACT = 2\n")
     status, lg = _check_follower_log(logs / "autopilot-2.mcap")
     assert lg.metadata["params"]["FS_LEAD_ACT"] == "2"
     # each transition at the first tick past its time (judged tick to tick, so a loop the loaded
