@@ -4,8 +4,9 @@ pymavlink's parser costs ≈ 80 µs per frame (pure Python: header, CRC, payload
 object), so a vessel flooded with fuzzed frames spent most of its time parsing frames nothing on
 board reads. ``FrameScreen.admit(datagram)`` walks a datagram's frames by their headers alone
 (a few µs) and passes it to the parser only when it is a sequence of whole MAVLink 1 / 2 frames
-of which at least one is wanted (``ScreenRule.wants(msgid, sysid)``: a message some part of this
-vessel acts on, from a sender it acts on it from). Dropped, by reason:
+of which at least one is wanted (``ScreenRule.wants(msgid, sysid, signed)``: a message some part
+of this vessel acts on, from a sender it acts on it from, signed if it must be) with a good CRC.
+Dropped, by reason:
 
   malformed   not whole frames: noise, a truncated frame, trailing bytes, a MAVLink 2
               incompatibility flag other than "signed" (the spec: such a frame must be dropped)
@@ -13,12 +14,17 @@ vessel acts on, from a sender it acts on it from). Dropped, by reason:
   unwanted    whole frames, but none wanted: a message id no part of the vessel reads, the
               vessel's own sysid echoed back, leader telemetry from a vessel that is not the
               leader -> ``ignored_frames`` (not an error: a GCS sends what it likes)
+  bad CRC     a wanted frame whose CRC fails (a bit flipped on the way, or forged) ->
+              ``rejected_input`` and ``screened_bad_crc`` (≈ 2 µs here, ≈ 50 µs in the parser)
+  unsigned    signing on, a frame without a signature of an id read only signed (commands,
+              parameter sets, leader telemetry: ``ScreenRule.signed_only``) -> ``unsigned_refused``,
+              as the parser counts them
 
-What passes is checked in full by the parser (CRC, signature, replay), as before. One datagram
+What passes is checked in full by the parser (CRC again, signature, replay), as before. One datagram
 carries whole frames (MAVLink over UDP); a stream transport (TCP) is not screened. On Linux the
 same rule also runs in the kernel, as a socket filter (socket_filter.py), so most of a flood never
-reaches Python at all; this screen is the rest of it (datagrams of several frames) and the
-fallback elsewhere.
+reaches Python at all; this screen does the rest (datagrams of several frames, signatures
+required, CRCs) and all of it elsewhere.
 """
 
 from __future__ import annotations
@@ -26,33 +32,56 @@ from __future__ import annotations
 from collections import Counter
 from dataclasses import dataclass
 
+from pymavlink.dialects.v20.common import mavlink_map
+from pymavlink.generator.mavcrc import x25crc
+
 MAGIC_V1, MAGIC_V2 = 0xFE, 0xFD
 HEADER_V1, HEADER_V2 = 6, 10  # bytes before the payload
 CRC_LEN, SIGNATURE_LEN = 2, 13
 IFLAG_SIGNED = 0x01  # the only MAVLink 2 incompatibility flag defined
 
 
-def frames_of(data: bytes) -> list[tuple[int, int]] | None:
-    """(msgid, sysid) of each frame of a datagram, or None if it is not whole MAVLink frames."""
+def _walk(data: bytes) -> list[tuple[int, int, bool, int, int]] | None:
+    """(msgid, sysid, signed, start, crc_at) of each frame, or None if not whole frames; the
+    frame's CRC covers data[start + 1:crc_at] and its CRC_EXTRA, and sits at data[crc_at:crc_at + 2]."""
     out, i, n = [], 0, len(data)
     while i < n:
         magic = data[i]
         if magic == MAGIC_V2:
             if i + HEADER_V2 + CRC_LEN > n or data[i + 2] & ~IFLAG_SIGNED:
                 return None
-            size = HEADER_V2 + data[i + 1] + CRC_LEN + (SIGNATURE_LEN if data[i + 2] & IFLAG_SIGNED else 0)
+            signed = bool(data[i + 2] & IFLAG_SIGNED)
+            crc_at = i + HEADER_V2 + data[i + 1]
+            size = HEADER_V2 + data[i + 1] + CRC_LEN + (SIGNATURE_LEN if signed else 0)
             msgid, sysid = data[i + 7] | data[i + 8] << 8 | data[i + 9] << 16, data[i + 5]
         elif magic == MAGIC_V1:
             if i + HEADER_V1 + CRC_LEN > n:
                 return None
+            crc_at, signed = i + HEADER_V1 + data[i + 1], False
             size, msgid, sysid = HEADER_V1 + data[i + 1] + CRC_LEN, data[i + 5], data[i + 3]
         else:
             return None
         if i + size > n:
             return None
-        out.append((msgid, sysid))
+        out.append((msgid, sysid, signed, i, crc_at))
         i += size
     return out or None
+
+
+def frames_of(data: bytes) -> list[tuple[int, int, bool]] | None:
+    """(msgid, sysid, signed) of each frame of a datagram, or None if it is not whole MAVLink frames."""
+    walked = _walk(data)
+    return None if walked is None else [(m, s, g) for m, s, g, _, _ in walked]
+
+
+def crc_ok(data: bytes, msgid: int, start: int, crc_at: int) -> bool:
+    """The frame's X.25 CRC (with its message's CRC_EXTRA) as the parser checks it; an id this
+    dialect does not know has no CRC_EXTRA: False."""
+    cls = mavlink_map.get(msgid)
+    if cls is None:
+        return False
+    crc = x25crc(data[start + 1:crc_at] + bytes((cls.crc_extra,))).crc
+    return crc == data[crc_at] | data[crc_at + 1] << 8
 
 
 @dataclass(frozen=True)
@@ -62,11 +91,16 @@ class ScreenRule:
     from_anyone: frozenset[int]  # message ids read from any sender but the vessel itself
     from_leader: frozenset[int] = frozenset()  # message ids read only from the leader
     leader_sysid: int | None = None  # None: the vessel follows no one
+    signed_only: frozenset[int] = frozenset()  # ids read only signed (signing on: the link's UNSIGNED_REFUSED)
 
-    def wants(self, msgid: int, sysid: int) -> bool:
+    def reads(self, msgid: int, sysid: int) -> bool:
+        """Whether the vessel reads this message from this sender at all (signed or not)."""
         if sysid == self.own_sysid:
             return False
         return msgid in self.from_anyone or (sysid == self.leader_sysid and msgid in self.from_leader)
+
+    def wants(self, msgid: int, sysid: int, signed: bool) -> bool:
+        return self.reads(msgid, sysid) and (signed or msgid not in self.signed_only)
 
 
 class FrameScreen:
@@ -75,14 +109,21 @@ class FrameScreen:
         self.counters = counters
 
     def admit(self, data: bytes) -> bool:
-        frames = frames_of(data)
+        frames = _walk(data)
         if frames is None:
             self.counters["rejected_input"] += 1
             self.counters["screened_malformed"] += 1
             return False
-        wants = self.rule.wants
-        for msgid, sysid in frames:
-            if wants(msgid, sysid):
-                return True
-        self.counters["ignored_frames"] += 1
+        rule = self.rule
+        for msgid, sysid, signed, start, crc_at in frames:
+            if rule.wants(msgid, sysid, signed):
+                if crc_ok(data, msgid, start, crc_at):
+                    return True
+                self.counters["rejected_input"] += 1  # as the parser's BAD_DATA
+                self.counters["screened_bad_crc"] += 1
+                return False
+        if any(rule.reads(m, s) for m, s, _, _, _ in frames):
+            self.counters["unsigned_refused"] += 1  # read only signed (the parser would refuse it too)
+        else:
+            self.counters["ignored_frames"] += 1
         return False

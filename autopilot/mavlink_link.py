@@ -31,6 +31,7 @@ import os
 
 os.environ.setdefault("MAVLINK20", "1")  # pymavlink picks the wire protocol from this at import: MAVLink 2
 
+import dataclasses
 import hashlib
 import logging
 import threading
@@ -141,7 +142,6 @@ class MavlinkLink:
             for c in self._udp:
                 if not c.udp_server:
                     screen_udp(c, self.screen)
-            self.set_screen_rule(screen_rule)
         self._send_lock = threading.Lock()
         self._stop = threading.Event()
         self._readers: list[threading.Thread] = []
@@ -155,6 +155,8 @@ class MavlinkLink:
                 c.mav.signing_store = self.signing_store
                 c.mav.check_signature = types.MethodType(check_signature_first, c.mav)
             log.info("MAVLink 2 signing on (key from %s)", signing_key_file)
+        if self.screen is not None:
+            self.set_screen_rule(screen_rule)  # after signing: a signed link reads some ids only signed
 
     def start(self, on_message: Callable[[object], None]) -> None:
         self._readers = [threading.Thread(target=self._reader, args=(c, on_message), daemon=True) for c in self.conns]
@@ -165,6 +167,8 @@ class MavlinkLink:
         """What the vessel reads, from whom: in Python at once, in the kernel on every UDP socket."""
         if self.screen is None:
             raise ValueError("this link was made without a screen rule")
+        if self.signing_store is not None:  # signed: what UNSIGNED_REFUSED names is read only signed
+            rule = dataclasses.replace(rule, signed_only=frozenset(UNSIGNED_REFUSED))
         self.screen.rule = rule
         self.kernel_screened = all([attach(c.port, rule) for c in self._udp])
 

@@ -4,12 +4,15 @@ queued: no wake-up, no recvfrom, no Python (a flood then costs the vessel ≈ no
 the cheapest drop is ≈ 10 µs of CPU per datagram, see tests/benchmarks/bench_ingress.py).
 
 The program decides single-frame datagrams, the MAVLink-over-UDP norm, exactly as
-``ScreenRule.wants`` and ``frames_of`` do (frame_screen.py):
+``ScreenRule.reads`` and ``frames_of`` do (frame_screen.py):
 
   drop   a first byte that is no MAVLink magic; a MAVLink 2 incompatibility flag other than
          "signed"; a datagram shorter than its frame's header says (truncated); a frame from the
          vessel's own sysid; a message id the rule does not read (from this sender)
-  keep   a wanted frame; and, for the Python screen to decide, a datagram longer than its first
+  keep   a wanted frame (an id read only signed, ``ScreenRule.signed_only``, is kept signed or
+         not: the Python screen refuses the unsigned ones and counts them in unsigned_refused,
+         which the kernel could not, for ~10 µs each against the parser's ~80); and, for the
+         Python screen to decide, a datagram longer than its first
          frame (several frames, or trailing bytes), and a message id above 255 if the rule reads
          any (the program compares ids up to 255 only; every id read today is below 256)
 

@@ -5,6 +5,7 @@ delivers every wanted frame."""
 
 from __future__ import annotations
 
+import hashlib
 import os
 import socket
 import time
@@ -42,9 +43,9 @@ STATUSTEXT = mav.MAVLink_statustext_message(6, b"hello", 0, 0)  # read by no ves
 
 def test_whole_frames_are_walked_and_anything_else_is_malformed():
     hb, pos = _frame(HEARTBEAT, 255), _frame(_gpi(), 1)
-    assert frames_of(hb) == [(0, 255)]
-    assert frames_of(hb + pos) == [(0, 255), (33, 1)]
-    assert frames_of(_frame(HEARTBEAT, 255, mav1=True)) == [(0, 255)]
+    assert frames_of(hb) == [(0, 255, False)]
+    assert frames_of(hb + pos) == [(0, 255, False), (33, 1, False)]
+    assert frames_of(_frame(HEARTBEAT, 255, mav1=True)) == [(0, 255, False)]
     assert frames_of(hb[:-1]) is None  # truncated
     assert frames_of(hb + b"\x00") is None  # trailing byte
     assert frames_of(b"\x00" + hb) is None  # no magic first
@@ -64,9 +65,43 @@ def test_the_rule_keeps_what_the_vessel_reads_from_whom_it_reads_it():
     assert not s.admit(_frame(STATUSTEXT, 255))
     assert s.admit(_frame(STATUSTEXT, 255) + _frame(HEARTBEAT, 255))  # a bundle holding a wanted frame
     assert not s.admit(b"\xfd\x01")
-    assert c == Counter(ignored_frames=3, rejected_input=1, screened_malformed=1)
+    flipped = bytearray(_frame(HEARTBEAT, 255))
+    flipped[12] ^= 0x04  # a payload bit: the CRC no longer matches
+    assert not s.admit(bytes(flipped))
+    assert c == Counter(ignored_frames=3, rejected_input=2, screened_malformed=1, screened_bad_crc=1)
     s.rule = ScreenRule(2, VEHICLE_MSG_IDS, LEADER_MSG_IDS, leader_sysid=3)  # FOLL_SYSID = 3
     assert s.admit(_frame(_gpi(), 3)) and not s.admit(_frame(_gpi(), 1))
+
+
+def test_a_signed_vessel_screens_out_unsigned_commands_and_leader_fixes_and_counts_them(tmp_path):
+    """Signing on, the ids the link refuses unsigned (commands, parameter sets, leader telemetry)
+    are read only signed: the screen refuses an unsigned one before the parser (counted as the
+    parser would, unsigned_refused) and passes a signed one to the parser, which checks it."""
+    key = tmp_path / "key"
+    key.write_text("correct horse battery staple\n")
+    counters = Counter()
+    link = MavlinkLink(2, ["udpin:127.0.0.1:0"], counters, signing_key_file=key, screen_rule=FOLLOWER)
+    try:
+        s = link.screen
+        assert mav.MAVLINK_MSG_ID_PARAM_SET in s.rule.signed_only and mav.MAVLINK_MSG_ID_HEARTBEAT not in s.rule.signed_only
+        param_set = _frame(mav.MAVLink_param_set_message(2, 1, b"FORM_DIST_M", 7.0, 9), 255)
+        assert not s.admit(param_set) and not s.admit(_frame(_gpi(), 1))
+        assert counters["unsigned_refused"] == 2 and counters["ignored_frames"] == 0
+        signer = mav.MAVLink(None, 255, 190)  # a GCS with the key
+        signer.signing.secret_key = hashlib.sha256(b"correct horse battery staple").digest()
+        signer.signing.sign_outgoing, signer.signing.timestamp = True, 1
+        signed = bytes(mav.MAVLink_param_set_message(2, 1, b"FORM_DIST_M", 7.0, 9).pack(signer))
+        assert signed[2] & 0x01 and s.admit(signed)  # to the parser, which checks the signature
+        assert s.admit(_frame(HEARTBEAT, 255))  # telemetry and reads pass unsigned
+        link.set_screen_rule(ScreenRule(2, VEHICLE_MSG_IDS, LEADER_MSG_IDS, leader_sysid=3))  # a new leader
+        assert s.rule.signed_only and not s.admit(_frame(_gpi(), 3))
+    finally:
+        link.close()
+    unsigned_link = MavlinkLink(2, ["udpin:127.0.0.1:0"], Counter(), screen_rule=FOLLOWER)
+    try:
+        assert not unsigned_link.screen.rule.signed_only and unsigned_link.screen.admit(_frame(_gpi(), 1))
+    finally:
+        unsigned_link.close()
 
 
 def _bound_socket() -> socket.socket:
@@ -100,20 +135,21 @@ def _passes(rx: socket.socket, tx: socket.socket, datagram: bytes) -> bool:
     return passed
 
 
-def test_the_kernel_filter_decides_every_fuzzed_single_frame_datagram_as_the_python_screen_does():
+def test_the_kernel_filter_decides_every_fuzzed_single_frame_datagram_as_the_python_rule_does():
     rx, tx = _bound_socket(), socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
         if not attach(rx, FOLLOWER):
             pytest.skip("socket filters (SO_ATTACH_FILTER) are not available on this kernel")
         pool = frames(seed=11, count=3000, src_sysids=(255, 1, 2, 3), target_sysids=(0, 2, 3))
         pool += [_frame(_gpi(), 1), _frame(HEARTBEAT, 255, mav1=True), _frame(_gpi(), 1, mav1=True)]
-        screen, disagree, kept, tried = FrameScreen(FOLLOWER, Counter()), [], 0, 0
+        disagree, kept, tried = [], 0, 0
         for d in pool:
             if len(d) > _first_frame_size(d):
                 continue  # several frames or trailing bytes: the kernel passes them to the Python screen by design
             k = _passes(rx, tx, d)
             kept, tried = kept + k, tried + 1
-            if k != screen.admit(d):
+            f = frames_of(d)  # the kernel's part of the rule: whole frames, read from this sender
+            if k != (f is not None and any(FOLLOWER.reads(m, sid) for m, sid, _ in f)):
                 disagree.append(d[:12].hex())
         assert not disagree, disagree[:5]
         assert tried > len(pool) * 0.8 and 50 < kept < tried // 5  # it both keeps (the wanted ids) and drops
