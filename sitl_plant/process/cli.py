@@ -221,13 +221,23 @@ class PlantProcess:
                  self.overruns, core.new_epochs, dict(core.rejected) or "none")
 
 
+STOPPED_LEAD_S = 0.1  # wall: the stopped notices' head start over the tokens' removal
+
+
 def _say_stopped(session, vessel_ids) -> None:
-    """A clean stop, not a death: usv/<id>/plant/stopped before the tokens go (autopilot readiness.py)."""
+    """A clean stop, not a death: usv/<id>/plant/stopped before the tokens go (autopilot readiness.py).
+    Never dropped (congestion control BLOCK: a put may otherwise be dropped when the queue is full
+    at shutdown), and given STOPPED_LEAD_S before the tokens go: a put and a liveliness change
+    travel separately, and an autopilot that saw the token go first told its GCS "plant lost"
+    (CRITICAL) at the end of every such run."""
+    import zenoh
+
     for vid in vessel_ids:
         try:
-            session.put(f"usv/{vid}/plant/stopped", b"")
+            session.put(f"usv/{vid}/plant/stopped", b"", congestion_control=zenoh.CongestionControl.BLOCK, express=True)
         except Exception:  # noqa: BLE001 - shutting down anyway
             pass
+    time.sleep(STOPPED_LEAD_S)
 
 
 class PlantViewer:
