@@ -170,7 +170,8 @@ class MavlinkLink:
         if self.signing_store is not None:  # signed: what UNSIGNED_REFUSED names is read only signed
             rule = dataclasses.replace(rule, signed_only=frozenset(UNSIGNED_REFUSED))
         self.screen.rule = rule
-        self.kernel_screened = all([attach(c.port, rule) for c in self._udp])
+        for c in self._udp:
+            attach(c.port, rule)  # False where the kernel has no socket filters: the Python screen then does it all
 
     def _reader(self, conn, on_message) -> None:
         while not self._stop.is_set():

@@ -33,7 +33,7 @@ import sys
 from autopilot.frame_screen import (CRC_LEN, HEADER_V1, HEADER_V2, IFLAG_SIGNED, MAGIC_V1, MAGIC_V2, SIGNATURE_LEN,
                                     ScreenRule)
 
-SO_ATTACH_FILTER = 26  # linux/asm-generic/socket.h
+SO_ATTACH_FILTER, SO_DETACH_FILTER = 26, 27  # linux/asm-generic/socket.h
 SO_MEMINFO = 55
 SK_MEMINFO_DROPS = 8  # index of sk_drops in SO_MEMINFO's u32 array
 UDP_HEADER = 8
@@ -120,6 +120,11 @@ def attach(sock: socket.socket, rule: ScreenRule) -> bool:
     except OSError:
         return False
     return True
+
+
+def detach(sock: socket.socket) -> None:
+    """Take the filter off again (the Python screen alone: tests/benchmarks/bench_ingress.py)."""
+    sock.setsockopt(socket.SOL_SOCKET, SO_DETACH_FILTER, 0)
 
 
 def kernel_drops(sock: socket.socket) -> int:

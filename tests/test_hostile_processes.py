@@ -1,6 +1,7 @@
 """Issue 13 against real processes (plant, virtual leader, follower in lockstep; real zenoh on
 loopback, real MAVLink UDP): spoofed leader fixes, killed and restarted autopilots."""
 
+import functools
 import json
 import math
 import os
@@ -266,6 +267,16 @@ def _mount_small_tmpfs(path, size: str) -> bool:
     return p.returncode == 0
 
 
+def _recv_from_follower(gcs, cond, timeout_s):
+    """The first message from vessel 2 that meets cond within timeout_s, or None."""
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        m = gcs.recv_match(blocking=True, timeout=0.2)
+        if m is not None and m.get_srcSystem() == 2 and cond(m):
+            return m
+    return None
+
+
 def _follower_logging_to(tmp_path, disk):
     """A virtual leader logging to tmp_path/logs and a follower whose log dir is ``disk`` (its
     parameters beside the leader's), and the follower's GCS: (zenoh port, gcs, logs, lead, foll)."""
@@ -298,13 +309,7 @@ def test_a_full_log_disk_degrades_the_log_not_control(tmp_path):
     try:
         aps = [start_autopilot(lead), start_autopilot(foll)]
 
-        def recv(cond, timeout_s):
-            end = time.monotonic() + timeout_s
-            while time.monotonic() < end:
-                m = gcs.recv_match(blocking=True, timeout=0.2)
-                if m is not None and m.get_srcSystem() == 2 and cond(m):
-                    return m
-            return None
+        recv = functools.partial(_recv_from_follower, gcs)
 
         said = recv(lambda m: m.get_type() == "STATUSTEXT" and m.text.startswith("recording stopped"), 30)
         assert said is not None and said.severity == mav.MAV_SEVERITY_ERROR
@@ -509,13 +514,7 @@ def test_a_log_disk_that_turns_read_only_degrades_the_log_not_control(tmp_path):
     status = StatusWatch(zport)
     aps = []
 
-    def recv(cond, timeout_s):
-        end = time.monotonic() + timeout_s
-        while time.monotonic() < end:
-            m = gcs.recv_match(blocking=True, timeout=0.2)
-            if m is not None and m.get_srcSystem() == 2 and cond(m):
-                return m
-        return None
+    recv = functools.partial(_recv_from_follower, gcs)
 
     try:
         aps = [start_autopilot(lead), start_autopilot(foll)]

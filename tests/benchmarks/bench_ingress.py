@@ -37,6 +37,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from autopilot.frame_screen import ScreenRule  # noqa: E402
 from autopilot.leader_input import LEADER_MSG_IDS  # noqa: E402
 from autopilot.mavlink_link import MavlinkLink  # noqa: E402
+from autopilot.socket_filter import detach  # noqa: E402
 from autopilot.mavlink_vehicle import VEHICLE_MSG_IDS  # noqa: E402
 from autopilot.udp_guard import UdpinPolicy  # noqa: E402
 
@@ -71,12 +72,6 @@ def _free_port() -> int:
 FOLLOWER = ScreenRule(2, VEHICLE_MSG_IDS, LEADER_MSG_IDS, 1)  # what follower 2 of vessel 1 reads (process.py)
 
 
-def attach_nothing(link) -> None:
-    """The Python screen alone: the kernel filter taken off again (SO_DETACH_FILTER)."""
-    for c in link.conns:
-        c.port.setsockopt(socket.SOL_SOCKET, 27, 0)
-
-
 def _receive(kind: str, frames: int, rate_hz: float) -> tuple[float, Counter]:
     """(CPU s per datagram sent, the link's counters) for one way of reading."""
     port = _free_port()
@@ -92,7 +87,8 @@ def _receive(kind: str, frames: int, rate_hz: float) -> tuple[float, Counter]:
         rule = FOLLOWER if kind != "parsed" else None
         link = MavlinkLink(2, [f"udpin:127.0.0.1:{port}"], counters, udpin_policy=policy, screen_rule=rule)
         if kind == "python screen":
-            attach_nothing(link)
+            for c in link.conns:
+                detach(c.port)
         link.start(lambda msg: got.__setitem__(0, got[0] + 1))
     sender = subprocess.Popen([sys.executable, "-c", SENDER, str(port), str(frames), str(ROOT / "tests"), str(rate_hz)],
                               stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
