@@ -29,10 +29,24 @@ class Tick:
     lateness_ns: int  # start - deadline (0 in lockstep)
 
 
+STOP_POLL_S = 0.1  # a stop is seen within this (or one period, if shorter) of being asked
+
+
 class RealtimePacer:
+    """Sleeps with ``time.sleep`` (clock_nanosleep), not ``Event.wait``: a wake-up from an Event's
+    timed lock costs twice the CPU here (measured on the 2-core VM: 100-110 against 50-60 us of
+    thread CPU per 20 ms wait), paid at every tick of every vessel. A stop is seen at the next
+    deadline, or within STOP_POLL_S at low rates."""
+
     def __init__(self, rate_hz: float, time_scale: float, stop: threading.Event) -> None:
         self._stop = stop
-        self.timer = FixedRateLoop(rate_hz * time_scale, time.monotonic, stop.wait)
+        self.timer = FixedRateLoop(rate_hz * time_scale, time.monotonic, self._sleep)
+
+    def _sleep(self, dt_s: float) -> None:
+        while dt_s > 0.0 and not self._stop.is_set():
+            step = min(dt_s, STOP_POLL_S)
+            time.sleep(step)
+            dt_s -= step
 
     @property
     def overruns(self) -> int:

@@ -14,6 +14,12 @@ and the relay would. Per tick:
 
 Each also as ``*_cpu``: this thread's CPU time (time.thread_time_ns) instead of the wall clock,
 which on a shared machine leaves out the time other processes held the core.
+
+``pace_s`` > 0 sleeps that long before each tick (not timed), as the real loop does between its
+deadlines: the tick then runs with caches, branch predictors and (on a VM) the vCPU gone cold,
+which on this 2-core VM makes the same tick 3-4 times dearer than back to back (measured
+2026-12-17: 190 -> 760 us beyond the law, the law 41 -> 115 us). The back-to-back figure is the
+code's cost; the paced one is what a vessel's loop really takes from the CPU budget.
 """
 
 from __future__ import annotations
@@ -71,7 +77,7 @@ def _own_payload(k: int, dt: float) -> bytes:
                        lon_deg=lon).SerializeToString()
 
 
-def measure(ticks: int) -> dict[str, list[float]]:
+def measure(ticks: int, pace_s: float = 0.0) -> dict[str, list[float]]:
     """Per-tick samples in us: overhead, control, leader_rx, wall and _cpu (the first 10 %
     dropped: warm-up)."""
     from pymavlink.dialects.v20 import common as mavlink
@@ -102,6 +108,9 @@ def measure(ticks: int) -> dict[str, list[float]]:
                     proc._on_mavlink(m)
                 t1, c1 = time.perf_counter_ns(), time.thread_time_ns()
                 timed.last_ns = timed.last_cpu_ns = 0
+                if pace_s > 0.0:
+                    time.sleep(pace_s)
+                    t1, c1 = time.perf_counter_ns(), time.thread_time_ns()
                 proc.own_input.on_payload(payloads[k])
                 proc._step(Tick(2 * k, int(round(k * dt * 1e9)), 0))
                 t2, c2 = time.perf_counter_ns(), time.thread_time_ns()

@@ -6,7 +6,8 @@ Prints a Markdown table (median, p99 and max over the samples of each figure, an
 each baseline) and writes the same as JSON. Benchmarks (``--only``; all by default):
 
   controller  us per FormationController.update, paper and practical presets | a no-op call
-  loop        us per autopilot tick beyond the control law (bench_loop_tick.py) | the law itself
+  loop        us per autopilot tick beyond the control law (bench_loop_tick.py) | the law itself;
+              the same ticks paced 20 ms apart, as the loop runs them (cold caches: 3-4x dearer here)
   plant       us per vessel per plant step, N vessels | a per-vessel loop of the same step
   publish     states/s the plant's publication sustains over zenoh | N = 1
   sea         1000 hulls, every load on (waves, gusty wind, current): PlantCore pace, and the plant
@@ -98,6 +99,11 @@ def bench_loop(a) -> list[Figure]:
                        [("control law", s["control" + clock])], "p50 <= 60 us, p99 <= 200 us",
                        x.median <= 60.0 and x.p99 <= 200.0),
                 figure(f"leader MAVLink rx per tick{what}", "us", s["leader_rx" + clock])]
+    # The same ticks 20 ms apart, as the 50 Hz loop runs them: what a vessel takes from the CPU
+    p = measure(150 if a.quick else 1000, pace_s=0.02)
+    out += [figure("autopilot tick beyond the law, paced at 50 Hz (thread CPU)", "us", p["overhead_cpu"],
+                   [("control law, paced", p["control_cpu"]), ("back to back", s["overhead_cpu"])]),
+            figure("leader MAVLink rx per tick, paced at 50 Hz (thread CPU)", "us", p["leader_rx_cpu"])]
     return out
 
 
