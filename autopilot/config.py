@@ -4,7 +4,9 @@
     [mavlink]   endpoints (pymavlink strings, several), signing_key_file
     [zenoh]     endpoint the process connects to (the plant or the boat's drivers); optional
                 namespace (a prefix on every key: usv-swarm -I N gives each instance its own)
-    [loop]      rate_hz, pacing (realtime | lockstep), time_scale (SITL speed-up; 1 on a boat)
+    [loop]      rate_hz, pacing (realtime | lockstep), time_scale (SITL speed-up; 1 on a boat),
+                rt_priority (0 = normal scheduling; 1..99: the loop thread alone asks SCHED_RR at
+                that priority, see rt_sched.py)
     [paths]     log_dir (MCAP), param_file (persistent parameters), mission_file (the leader's
                 mission; default mission-<sysid>.json next to param_file)
     [state]     fix_type of the state source (GPS_RAW_INT): 2d | 3d | dgps | rtk_float | rtk_fixed
@@ -80,6 +82,7 @@ class AutopilotConfig:
     origin_lon_deg: float
     arm_on_start: bool = False
     time_scale: float = 1.0
+    rt_priority: int = 0  # [loop] rt_priority: SCHED_RR priority of the loop thread (0: normal)
     mission_file: Path | None = None
     fix_type: FixType = FixType.FIX_3D
     signing_key_file: Path | None = None
@@ -98,7 +101,7 @@ _KNOWN = {
     "vehicle": {"sysid", "role", "arm_on_start"},
     "mavlink": {"endpoints", "signing_key_file"},
     "zenoh": {"endpoint", "namespace"},
-    "loop": {"rate_hz", "pacing", "time_scale"},
+    "loop": {"rate_hz", "pacing", "time_scale", "rt_priority"},
     "paths": {"log_dir", "param_file", "mission_file"},
     "state": {"fix_type"},
     "geodesy": {"origin_lat_deg", "origin_lon_deg"},
@@ -246,6 +249,8 @@ def validate(doc: dict, source: str = "", base: Path = Path(".")) -> AutopilotCo
     scale = f.get("loop", "time_scale", "num", 1.0, required=False)
     f.in_range("loop.time_scale", scale, 0.01, 100.0)
     pacing = f.enum("loop", "pacing", Pacing, Pacing.REALTIME)
+    rt_priority = f.get("loop", "rt_priority", "int", 0, required=False)
+    f.in_range("loop.rt_priority", rt_priority, 0, 99)
     log_dir = f.get("paths", "log_dir", "str", "logs")
     param_file = f.get("paths", "param_file", "str", "", required=False)
     mission_file = f.get("paths", "mission_file", "str", "", required=False)
@@ -267,7 +272,7 @@ def validate(doc: dict, source: str = "", base: Path = Path(".")) -> AutopilotCo
     return AutopilotConfig(
         sysid=sysid, role=role, endpoints=list(endpoints), zenoh_endpoint=zen, rate_hz=float(rate), pacing=pacing,
         log_dir=path_of(log_dir), param_file=pf, mission_file=mf, fix_type=FixType(fix), origin_lat_deg=float(lat),
-        origin_lon_deg=float(lon), arm_on_start=arm, time_scale=float(scale), signing_key_file=path_of(key_file),
+        origin_lon_deg=float(lon), arm_on_start=arm, time_scale=float(scale), rt_priority=int(rt_priority), signing_key_file=path_of(key_file),
         params={k.upper(): v for k, v in params.items()}, waypoints=[(float(a), float(b)) for a, b in wps],
         source=source, zenoh_namespace=namespace or None,
     )

@@ -61,6 +61,7 @@ from autopilot.recorder import McapRecorder
 from autopilot.records import (command_message, new_epoch, status_message, stop_message, target_message,
                                tick_topics)
 from autopilot.roles import make_role
+from autopilot.rt_sched import raise_loop_priority
 from autopilot.viz import ViewerFeed
 from autopilot.zenoh_link import ZenohLink
 
@@ -191,6 +192,7 @@ class AutopilotProcess:
 
     def run(self) -> int:
         self.link.start(self._on_mavlink)
+        raise_loop_priority(self.cfg.rt_priority, self.counters)  # this thread only: the rest are started
         log.info("autopilot %d (%s) %s at %.0f Hz, zenoh %s, mavlink %s", self.cfg.sysid, self.cfg.role.value,
                  self.cfg.pacing.value, self.cfg.rate_hz, self.cfg.zenoh_endpoint, ", ".join(self.cfg.endpoints))
         print("ready", flush=True)

@@ -4,7 +4,7 @@
               [--speedup X] [--duration S] [--log-dir DIR] [--out udp:HOST:PORT ...]
               [-L lat,lon[,alt,heading]] [-w/--wipe] [--state-dir DIR]
               [--gcs-port 14550] [--zenoh-port 7447] [--peer-base-port 15600] [--leader-link SPEC]
-              [--foxglove [PORT]] [--tcp-port 5760] [--signing-key FILE]
+              [--foxglove [PORT]] [--tcp-port 5760] [--signing-key FILE] [--rt-priority N]
 
 Starts, each with its own config file and log in the run's log directory:
   the plant (usv-plant, scenario written to DIR/scenario.toml with N followers),
@@ -27,6 +27,8 @@ vessel's viewer channels live over the Foxglove WebSocket protocol on 127.0.0.1:
 (default 8765; gcs_tools/foxglove_live.py, the foxglove extra). --signing-key FILE signs the
 formation's MAVLink with one key: each vessel signs what it sends and refuses unsigned commands,
 parameter sets, mode changes and leader telemetry (a ground station needs the key to command).
+--rt-priority N runs every vessel's loop thread at SCHED_RR priority N (autopilot/rt_sched.py):
+on a box shared by many vessels its lateness then stays well under a millisecond under load.
 
 N other than the scenario's own follower count generates a V: follower i at 6 (i // 2 + 1) m,
 +-135 deg from the leader's heading (starboard for even i), starting 3 m behind its slot.
@@ -98,7 +100,7 @@ def formation_doc(scenario: str, n: int | None) -> dict:
 
 def vessel_toml(sysid: int, role: str, endpoints: list[str], zenoh_port: int, pacing: str, log_dir: Path,
                 origin: tuple[float, float], params: dict, time_scale: float = 1.0, param_dir: Path | None = None,
-                namespace: str | None = None, signing_key: Path | None = None) -> str:
+                namespace: str | None = None, signing_key: Path | None = None, rt_priority: int = 0) -> str:
     eps = ", ".join(json.dumps(e) for e in endpoints)
     # SITL: arm at the first tick the pre-arm checks pass; the plant's state is RTK-grade truth; the
     # hulls run on the simulated battery (a virtual leader has none)
@@ -110,7 +112,7 @@ def vessel_toml(sysid: int, role: str, endpoints: list[str], zenoh_port: int, pa
             + (f"signing_key_file = {json.dumps(str(signing_key))}\n" if signing_key else "") +
             f"[zenoh]\nendpoint = \"tcp/127.0.0.1:{zenoh_port}\"\n"
             + (f"namespace = {json.dumps(namespace)}\n" if namespace else "") +
-            f"[loop]\nrate_hz = 50.0\npacing = \"{pacing}\"\ntime_scale = {time_scale!r}\n[paths]\nlog_dir = \"{log_dir}\"\n"
+            f"[loop]\nrate_hz = 50.0\npacing = \"{pacing}\"\ntime_scale = {time_scale!r}\nrt_priority = {rt_priority}\n[paths]\nlog_dir = \"{log_dir}\"\n"
             f"param_file = \"{param_dir or log_dir}/params-{sysid}.json\"\n[geodesy]\norigin_lat_deg = {origin[0]!r}\n"
             f"origin_lon_deg = {origin[1]!r}\n[params]\n{prm}\n")
 
@@ -241,6 +243,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="MAVLink 2 signing for every vessel with this key (64 hex digits, 32 bytes or a passphrase, "
                          "as MAVProxy's `signing setup`): commands, parameter sets and the leader's telemetry "
                          "are then refused unsigned")
+    ap.add_argument("--rt-priority", type=int, choices=range(0, 100), default=0, metavar="N",
+                    help="real time: every vessel's loop thread at SCHED_RR priority N (1..99; needs CAP_SYS_NICE "
+                         "or LimitRTPRIO, else each vessel warns and runs at normal priority; 0: off, the default)")
     ap.add_argument("--foxglove", type=positive_int, nargs="?", const=FOXGLOVE_PORT, default=None, metavar="PORT",
                     help=f"serve the viewer channels live over the Foxglove WebSocket protocol on instance 0's "
                          f"PORT (default {FOXGLOVE_PORT}) + 10 I; needs the foxglove extra")
@@ -268,7 +273,8 @@ def write_configs(a, log_dir: Path, scn, pacing: str, ports: InstancePorts, para
     to_peer = [proxy_port(ports.peer_port(v)) if link else ports.peer_port(v) for v in ids]
     (log_dir / f"vessel-{scn.leader_id}.toml").write_text(vessel_toml(
         scn.leader_id, "virtual-leader", gcs + ports.tcp_endpoints(scn.leader_id) + [f"udpout:127.0.0.1:{p}" for p in to_peer],
-        ports.zenoh_port, pacing, log_dir, origin, {}, scale, param_dir, ports.zenoh_namespace, a.signing_key))
+        ports.zenoh_port, pacing, log_dir, origin, {}, scale, param_dir, ports.zenoh_namespace, a.signing_key,
+        a.rt_priority))
     onboard = {**controller_params(scn), **(leader_link_params(link) if link else {})}
     for f in scn.followers:
         (log_dir / f"vessel-{f.vessel_id}.toml").write_text(vessel_toml(
@@ -276,7 +282,7 @@ def write_configs(a, log_dir: Path, scn, pacing: str, ports: InstancePorts, para
             gcs + ports.tcp_endpoints(f.vessel_id) + [f"udpin:127.0.0.1:{ports.peer_port(f.vessel_id)}"],
             ports.zenoh_port, pacing, log_dir, origin, {"FOLL_SYSID": scn.leader_id, "FORM_DIST_M": f.geometry.dist_m,
                                       "FORM_ANG_DEG": math.degrees(f.geometry.angle_rad), **onboard}, scale, param_dir,
-            ports.zenoh_namespace, a.signing_key))
+            ports.zenoh_namespace, a.signing_key, a.rt_priority))
     return ids
 
 

@@ -10,7 +10,10 @@ signing trusts anyone) and fuzzed fixes in the leader's name hold followers in t
 failsafe, so "converged" then measures the attack, not the load.
 
     .venv/bin/python tests/benchmarks/bench_flood.py [--followers 10] [--seconds 60]
-        [--levels 0,1000,5000] [--json out.json]
+        [--levels 0,1000,5000] [--rt-priority 0,20] [--json out.json]
+
+``--rt-priority``: the vessels' loop threads at normal scheduling (0) or SCHED_RR (autopilot/
+rt_sched.py); with several values every level runs once per value, beside each other.
 """
 
 from __future__ import annotations
@@ -33,7 +36,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 from mavlink_fuzz import frames  # noqa: E402
 
 SOURCES_PER_VESSEL = 4
-SENDER_PROCESSES = 2  # one Python sender tops out near 25 000 datagrams/s here
+SENDER_PROCESSES = 4  # one Python sender tops out near 25 000 datagrams/s here: 10 vessels at 5 000/s need 2 with no margin
 
 
 def _flood(ports: list[int], rate_per_vessel: float, stop, pool: list[bytes], sent) -> None:
@@ -54,14 +57,16 @@ def _flood(ports: list[int], rate_per_vessel: float, stop, pool: list[bytes], se
         s.close()
 
 
-def run_level(rate: float, followers: int, seconds: float, instance: int, pool: list[bytes], signed: bool) -> dict:
+def run_level(rate: float, followers: int, seconds: float, instance: int, pool: list[bytes], signed: bool,
+              rt_priority: int = 0) -> dict:
     with tempfile.TemporaryDirectory() as d:
         log = Path(d) / "run"
         key = Path(d) / "swarm.key"
         key.write_text("bench flood key\n")
         sw = subprocess.Popen([str(ROOT / "deploy" / "sitl" / "swarm.sh"), "-n", str(followers), "-I", str(instance),
                                "--duration", str(seconds), "--log-dir", str(log),
-                               *(["--signing-key", str(key)] if signed else [])], stdout=subprocess.PIPE,
+                               *(["--signing-key", str(key)] if signed else []), "--rt-priority", str(rt_priority)],
+                              stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True, start_new_session=True)
         while not sw.stdout.readline().startswith("ready"):
             if sw.poll() is not None:
@@ -102,7 +107,7 @@ def run_level(rate: float, followers: int, seconds: float, instance: int, pool: 
             "followers": followers, "converged": converged, "lateness_p99_ms_median": float(np.median(p99)),
             "lateness_p99_ms_worst": float(np.max(p99)),
             "overruns": int(sum(v["overruns"] for v in m["loop"].values())), "swarm_exit": sw.returncode,
-            "signed": signed, "follower_cpu_share_median": float(np.median(foll)) if foll else float("nan"),
+            "signed": signed, "rt_priority": rt_priority, "follower_cpu_share_median": float(np.median(foll)) if foll else float("nan"),
             "plant_cpu_share": share.get("plant", float("nan")),
             "sender_cpu_share": sum(v for n, v in share.items() if n.startswith("sender ")),
             "total_cpu_share": sum(share.values()), "follower_counters": counters}
@@ -145,17 +150,22 @@ def main() -> int:
     ap.add_argument("--json", default=None)
     ap.add_argument("--unsigned", action="store_true",
                     help="no --signing-key: fuzzed commands and leader fixes are then taken as they come")
+    ap.add_argument("--rt-priority", default="0",
+                    help="comma list of the vessels' loop-thread SCHED_RR priority (usv-swarm --rt-priority; 0: "
+                         "normal scheduling); every level runs once per value, e.g. 0,20")
     a = ap.parse_args()
     pool = frames(seed=7, count=4000, src_sysids=(255, 1, 3, 200), target_sysids=(0, 2, 3, 255))
     results = []
-    for i, level in enumerate(float(x) for x in a.levels.split(",")):
-        results.append(run_level(level, a.followers, a.seconds, 40 + i, pool, not a.unsigned))
+    runs = [(float(x), int(p)) for p in a.rt_priority.split(",") for x in a.levels.split(",")]
+    for i, (level, prio) in enumerate(runs):
+        results.append(run_level(level, a.followers, a.seconds, 40 + i, pool, not a.unsigned, prio))
         print(results[-1], file=sys.stderr, flush=True)
-    print("| flood / vessel (asked → achieved, frames/s) | converged | lateness p99 ms (median, worst) | overruns "
+    print("| loop priority | flood / vessel (asked → achieved, frames/s) | converged | lateness p99 ms (median, worst) | overruns "
           "| follower CPU (cores, median) | plant CPU (cores) | flood senders CPU (cores) | all (cores, of 2) |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     for r in results:
-        print(f"| {r['flood_per_vessel_hz']:.0f} → {r['achieved_per_vessel_hz']:.0f} | {r['converged']}/{r['followers']} "
+        prio = f"SCHED_RR {r['rt_priority']}" if r["rt_priority"] else "normal"
+        print(f"| {prio} | {r['flood_per_vessel_hz']:.0f} → {r['achieved_per_vessel_hz']:.0f} | {r['converged']}/{r['followers']} "
               f"| {r['lateness_p99_ms_median']:.2f}, {r['lateness_p99_ms_worst']:.2f} | {r['overruns']} "
               f"| {r['follower_cpu_share_median']:.3f} | {r['plant_cpu_share']:.3f} | {r['sender_cpu_share']:.2f} "
               f"| {r['total_cpu_share']:.2f} |")
