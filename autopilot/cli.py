@@ -3,6 +3,8 @@
     usv-autopilot --config VESSEL.toml [--sysid N] [--role R] [--endpoint EP ...] [--zenoh EP]
                   [--rate-hz HZ] [--pacing realtime|lockstep] [--log-dir DIR] [--param-file FILE]
     usv-autopilot --config VESSEL.toml --check-config      validate, print, exit 0 (ok) or 2
+    usv-autopilot --host-many A.toml B.toml ... [--check-config]   several vessels, one process
+                  (SITL swarms on few cores: autopilot/host_many.py; the other flags do not apply)
     usv-autopilot --version
 
 Exit codes: 0 clean stop (SIGINT/SIGTERM: MCAP closed), 2 bad configuration (one line per field)
@@ -25,6 +27,8 @@ from autopilot.console_script import Parser, add_version_flag, run
 def build_parser() -> argparse.ArgumentParser:
     ap = Parser(prog="usv-autopilot", description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", help="vessel TOML file")
+    ap.add_argument("--host-many", nargs="+", metavar="VESSEL.toml",
+                    help="several vessels in this one process, each its own vehicle, zenoh participant and MCAP")
     ap.add_argument("--check-config", action="store_true", help="validate the configuration and exit")
     add_version_flag(ap)
     ap.add_argument("--sysid", type=int)
@@ -49,10 +53,13 @@ def main(argv: list[str] | None = None) -> int:
 
 def _main(argv: list[str] | None) -> int:
     args = build_parser().parse_args(argv)
+    who = " %(threadName)s" if args.host_many else ""  # several vessels: which one said it
     logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr,
-                        format="%(asctime)s %(name)s %(levelname)s %(message)s")
+                        format=f"%(asctime)s %(name)s{who} %(levelname)s %(message)s")
+    if args.host_many:
+        return _host_many(args)
     if not args.config:
-        print("usv-autopilot: error: --config FILE is required", file=sys.stderr)
+        print("usv-autopilot: error: --config FILE (or --host-many FILE ...) is required", file=sys.stderr)
         return 2
     over = {k: v for k, v in {
         "vehicle.sysid": args.sysid, "vehicle.role": args.role, "mavlink.endpoints": args.endpoint,
@@ -87,6 +94,32 @@ def _main(argv: list[str] | None) -> int:
         return proc.run()
     finally:
         proc.close()
+
+
+def _host_many(args) -> int:
+    from autopilot.host_many import check_unique, run_many
+
+    if args.config or any(getattr(args, k) is not None for k in OVERRIDES):
+        print("usv-autopilot: error: --host-many takes vessel files only (no --config or overrides)", file=sys.stderr)
+        return 2
+    cfgs, problems = [], []
+    for path in args.host_many:
+        try:
+            cfgs.append(load(path, {}))
+        except ConfigError as exc:
+            problems += [f"{path}: {p}" for p in exc.problems]
+    problems += check_unique(cfgs) if not problems else []
+    for p in problems:
+        print(f"usv-autopilot: config error: {p}", file=sys.stderr)
+    if problems:
+        return 2
+    if args.check_config:
+        print(f"{len(cfgs)} vessels ok (sysids {', '.join(str(c.sysid) for c in cfgs)})")
+        return 0
+    return run_many(cfgs)
+
+
+OVERRIDES = ("sysid", "role", "endpoint", "zenoh", "rate_hz", "pacing", "log_dir", "param_file")
 
 
 if __name__ == "__main__":

@@ -159,7 +159,8 @@ class MavlinkLink:
             self.set_screen_rule(screen_rule)  # after signing: a signed link reads some ids only signed
 
     def start(self, on_message: Callable[[object], None]) -> None:
-        self._readers = [threading.Thread(target=self._reader, args=(c, on_message), daemon=True) for c in self.conns]
+        self._readers = [threading.Thread(target=self._reader, args=(c, on_message), daemon=True,
+                                          name=f"mavlink-rx-{self.sysid}") for c in self.conns]
         for r in self._readers:
             r.start()
 

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import logging
 import math
+import sys
 import threading
 import time
 from collections import Counter
@@ -195,7 +196,8 @@ class AutopilotProcess:
         raise_loop_priority(self.cfg.rt_priority, self.counters)  # this thread only: the rest are started
         log.info("autopilot %d (%s) %s at %.0f Hz, zenoh %s, mavlink %s", self.cfg.sysid, self.cfg.role.value,
                  self.cfg.pacing.value, self.cfg.rate_hz, self.cfg.zenoh_endpoint, ", ".join(self.cfg.endpoints))
-        print("ready", flush=True)
+        sys.stdout.write("ready\n")  # one write: with --host-many, vessels' threads say it at once
+        sys.stdout.flush()
         while not self.stop.is_set():
             tick = self.pacer.next_tick()
             if tick is not None and not self.stop.is_set():

@@ -5,6 +5,7 @@
               [-L lat,lon[,alt,heading]] [-w/--wipe] [--state-dir DIR]
               [--gcs-port 14550] [--zenoh-port 7447] [--peer-base-port 15600] [--leader-link SPEC]
               [--foxglove [PORT]] [--tcp-port 5760] [--signing-key FILE] [--rt-priority N]
+              [--host-many K]
 
 Starts, each with its own config file and log in the run's log directory:
   the plant (usv-plant, scenario written to DIR/scenario.toml with N followers),
@@ -27,8 +28,10 @@ vessel's viewer channels live over the Foxglove WebSocket protocol on 127.0.0.1:
 (default 8765; gcs_tools/foxglove_live.py, the foxglove extra). --signing-key FILE signs the
 formation's MAVLink with one key: each vessel signs what it sends and refuses unsigned commands,
 parameter sets, mode changes and leader telemetry (a ground station needs the key to command).
---rt-priority N runs every vessel's loop thread at SCHED_RR priority N (autopilot/rt_sched.py):
+--rt-priority N runs every vessel's loop thread, and the plant's, at SCHED_RR priority N (rt_sched.py):
 on a box shared by many vessels its lateness then stays well under a millisecond under load.
+--host-many K runs K followers per autopilot process (autopilot/host_many.py), each still its own
+vehicle, zenoh participant and MCAP: what lets 50 followers run on 2 cores.
 
 N other than the scenario's own follower count generates a V: follower i at 6 (i // 2 + 1) m,
 +-135 deg from the leader's heading (starboard for even i), starting 3 m behind its slot.
@@ -131,10 +134,11 @@ class Swarm:
         (log.parent / "pids.json").write_text(json.dumps({n: q.pid for n, q, _ in self.procs}, indent=1) + "\n")
         return p
 
-    def wait_ready(self, name: str, p: subprocess.Popen, log: Path, timeout_s: float = 60.0) -> None:
+    def wait_ready(self, name: str, p: subprocess.Popen, log: Path, timeout_s: float = 60.0, count: int = 1) -> None:
+        """Until the process said "ready" ``count`` times (once per vessel it hosts)."""
         end = time.monotonic() + timeout_s
         while time.monotonic() < end:
-            if "ready" in log.read_text(errors="replace").split():
+            if log.read_text(errors="replace").split().count("ready") >= count:
                 return
             if p.poll() is not None:
                 raise RuntimeError(f"{name} exited with {p.returncode} while starting")
@@ -243,8 +247,11 @@ def build_parser() -> argparse.ArgumentParser:
                     help="MAVLink 2 signing for every vessel with this key (64 hex digits, 32 bytes or a passphrase, "
                          "as MAVProxy's `signing setup`): commands, parameter sets and the leader's telemetry "
                          "are then refused unsigned")
+    ap.add_argument("--host-many", type=positive_int, default=1, metavar="K",
+                    help="K followers per autopilot process (default 1: one process per vessel); each is still "
+                         "its own MAVLink vehicle, zenoh participant and MCAP (autopilot/host_many.py)")
     ap.add_argument("--rt-priority", type=int, choices=range(0, 100), default=0, metavar="N",
-                    help="real time: every vessel's loop thread at SCHED_RR priority N (1..99; needs CAP_SYS_NICE "
+                    help="real time: every vessel's loop thread and the plant's at SCHED_RR priority N (1..99; needs CAP_SYS_NICE "
                          "or LimitRTPRIO, else each vessel warns and runs at normal priority; 0: off, the default)")
     ap.add_argument("--foxglove", type=positive_int, nargs="?", const=FOXGLOVE_PORT, default=None, metavar="PORT",
                     help=f"serve the viewer channels live over the Foxglove WebSocket protocol on instance 0's "
@@ -286,6 +293,23 @@ def write_configs(a, log_dir: Path, scn, pacing: str, ports: InstancePorts, para
     return ids
 
 
+def autopilot_processes(log_dir: Path, leader_id: int, ids: list[int], host_many: int):
+    """(name, argv, log, vessels) of each autopilot process: the leader's relay alone, then the
+    followers one per process, or --host-many K of them per process (autopilot/host_many.py)."""
+    out = [(f"autopilot {leader_id}", [_cmd("usv-autopilot"), "--config", str(log_dir / f"vessel-{leader_id}.toml")],
+            log_dir / f"autopilot-{leader_id}.log", 1)]
+    for k in range(0, len(ids), host_many):
+        group = ids[k:k + host_many]
+        files = [str(log_dir / f"vessel-{v}.toml") for v in group]
+        if len(group) == 1:
+            out.append((f"autopilot {group[0]}", [_cmd("usv-autopilot"), "--config", files[0]],
+                        log_dir / f"autopilot-{group[0]}.log", 1))
+        else:
+            out.append((f"autopilots {group[0]}-{group[-1]}", [_cmd("usv-autopilot"), "--host-many", *files],
+                        log_dir / f"autopilots-{group[0]}-{group[-1]}.log", len(group)))
+    return out
+
+
 def run_swarm(a, sw: Swarm, log_dir: Path, scn, ids: list[int], pacing: str, stop_flag: dict,
               ports: InstancePorts) -> int:
     """Start the plant, the leader's relay and the followers; wait for the end; 0, or 1 if one died."""
@@ -296,6 +320,8 @@ def run_swarm(a, sw: Swarm, log_dir: Path, scn, ids: list[int], pacing: str, sto
         plant_argv += ["--zenoh-namespace", ports.zenoh_namespace]
     if a.duration:
         plant_argv += ["--duration", str(a.duration)]
+    if a.rt_priority and not a.lockstep:
+        plant_argv += ["--rt-priority", str(a.rt_priority)]
     try:
         plant = sw.start("plant", plant_argv, log_dir / "plant.log")
         if a.foxglove is not None:  # before the vessels: their first STATUSTEXTs are served too
@@ -305,11 +331,10 @@ def run_swarm(a, sw: Swarm, log_dir: Path, scn, ids: list[int], pacing: str, sto
             p = sw.start(name, proxy_argv(a.leader_link_cfg, a.speedup, ports.peer_port(vid), scn.leader_id, i),
                          log_dir / f"link-proxy-{vid}.log")
             sw.wait_ready(name, p, log_dir / f"link-proxy-{vid}.log")
-        logs = {vid: log_dir / f"autopilot-{vid}.log" for vid in [scn.leader_id] + ids}
-        aps = {vid: sw.start(f"autopilot {vid}", [_cmd("usv-autopilot"), "--config", str(log_dir / f"vessel-{vid}.toml")],
-                             lg) for vid, lg in logs.items()}
-        for vid, p in aps.items():  # all started at once: the plant waits for every one (--wait-relays)
-            sw.wait_ready(f"autopilot {vid}", p, logs[vid])
+        started = [(name, sw.start(name, argv, lg), lg, n) for name, argv, lg, n in autopilot_processes(
+            log_dir, scn.leader_id, ids, a.host_many)]
+        for name, p, lg, n in started:  # all started at once: the plant waits for every one (--wait-relays)
+            sw.wait_ready(name, p, lg, count=n)
         sw.wait_ready("plant", plant, log_dir / "plant.log")
         print(f"ready: {len(ids)} followers + leader {scn.leader_id} ({pacing}), logs in {log_dir}")
         print(f"  ground station: QGroundControl on UDP {ports.gcs_port}, or "

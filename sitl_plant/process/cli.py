@@ -43,10 +43,11 @@ import signal
 import sys
 import threading
 import time
-from collections import deque
+from collections import Counter, deque
 
 from autopilot.console_script import Parser, add_version_flag, non_negative_int, positive_float, run
 from autopilot.msgs import SCHEMA_VERSION, Pacing, PlantTick, SimClock
+from autopilot.rt_sched import raise_loop_priority
 from autopilot.viz import MAV_SEVERITY_WARNING, VesselViz, fill_log
 from autopilot.zenoh_link import payload_encoding, undeclare_all
 from foxglove_schemas_protobuf.Log_pb2 import Log
@@ -310,6 +311,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="before tick 0, also wait for a live relay of every kinematic vessel (the swarm starts "
                          "every process at once)")
     ap.add_argument("--wait-timeout", type=positive_float, default=30.0)
+    ap.add_argument("--rt-priority", type=int, choices=range(0, 100), default=0, metavar="N",
+                    help="realtime: the physics loop thread at SCHED_RR priority N (autopilot/rt_sched.py; 0: off)")
     ap.add_argument("--log-level", default="INFO", type=str.upper,
                     choices=("DEBUG", "INFO", "WARNING", "ERROR", "CRITICAL"))
     return ap
@@ -347,6 +350,7 @@ def _main(argv: list[str] | None) -> int:
             log.error("only %d of %d autopilots alive after %.0f s (relays missing: %s)",
                       len(proc.participants.live_autopilots()), args.wait_autopilots, args.wait_timeout,
                       proc.participants.missing_relays() if args.wait_relays else "not waited for")
+        raise_loop_priority(args.rt_priority, Counter())  # this (the physics) thread only; refused: one warning
         print("ready", flush=True)
         return proc.run()
     finally:

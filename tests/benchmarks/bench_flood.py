@@ -26,6 +26,7 @@ import sys
 import tempfile
 import multiprocessing as mp
 import os
+import signal
 import time
 from pathlib import Path
 
@@ -58,14 +59,15 @@ def _flood(ports: list[int], rate_per_vessel: float, stop, pool: list[bytes], se
 
 
 def run_level(rate: float, followers: int, seconds: float, instance: int, pool: list[bytes], signed: bool,
-              rt_priority: int = 0) -> dict:
+              rt_priority: int = 0, host_many: int = 1) -> dict:
     with tempfile.TemporaryDirectory() as d:
         log = Path(d) / "run"
         key = Path(d) / "swarm.key"
         key.write_text("bench flood key\n")
         sw = subprocess.Popen([str(ROOT / "deploy" / "sitl" / "swarm.sh"), "-n", str(followers), "-I", str(instance),
                                "--duration", str(seconds), "--log-dir", str(log),
-                               *(["--signing-key", str(key)] if signed else []), "--rt-priority", str(rt_priority)],
+                               *(["--signing-key", str(key)] if signed else []), "--rt-priority", str(rt_priority),
+                               "--host-many", str(host_many)],
                               stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True, start_new_session=True)
         while not sw.stdout.readline().startswith("ready"):
@@ -85,7 +87,14 @@ def run_level(rate: float, followers: int, seconds: float, instance: int, pool: 
         cpu0, w0 = _cpu_s(pids), time.monotonic()
         time.sleep(seconds * 0.8)  # real time: the run lasts `seconds`; sample before the processes exit
         cpu1, w1 = _cpu_s(pids), time.monotonic()
-        out, err = sw.communicate(timeout=seconds * 3 + 120)
+        rss = _rss_mb(pids)
+        try:
+            out, err = sw.communicate(timeout=seconds * 3 + 120)
+        except subprocess.TimeoutExpired:  # stop what it started (by its PID) before the folder goes
+            sw.send_signal(signal.SIGINT)
+            sw.communicate(timeout=60)
+            stop.set()
+            raise RuntimeError(f"{followers} followers: the swarm did not end within {seconds * 3 + 120:.0f} s")
         stop.set()
         if rate > 0:
             for pr in procs:
@@ -94,10 +103,11 @@ def run_level(rate: float, followers: int, seconds: float, instance: int, pool: 
         sent = [sum(n.value for n, _ in senders)]
         m = json.loads((log / "metrics.json").read_text())
         counters = _counters(log, followers)
+        plant_overruns = _plant_overruns(log / "plant.log")
     if sw.returncode != 0:
         print(f"swarm exit {sw.returncode}:\n{err[-3000:]}", file=sys.stderr)
     share = {n: (cpu1[n] - cpu0[n]) / (w1 - w0) for n in cpu0 if n in cpu1}
-    foll = [v for n, v in share.items() if n.startswith("autopilot ") and n != "autopilot 1"]
+    foll = _per_vessel(share)
     if not_converged := [line for line in out.splitlines() if line.strip()[:1].isdigit() and line.rstrip().endswith("NO")]:
         print("not converged:\n" + "\n".join(not_converged), file=sys.stderr)
     rows = [line.split() for line in out.splitlines() if line.strip()[:1].isdigit()]
@@ -105,12 +115,13 @@ def run_level(rate: float, followers: int, seconds: float, instance: int, pool: 
     p99 = [v["lateness_p99_ms"] for v in m["loop"].values()]
     return {"flood_per_vessel_hz": rate, "achieved_per_vessel_hz": sent[0] / wall / followers if rate else 0.0,
             "followers": followers, "converged": converged, "lateness_p99_ms_median": float(np.median(p99)),
-            "lateness_p99_ms_worst": float(np.max(p99)),
+            "lateness_p99_ms_worst": float(np.max(p99)), "lateness_p99_ms": p99,
             "overruns": int(sum(v["overruns"] for v in m["loop"].values())), "swarm_exit": sw.returncode,
             "signed": signed, "rt_priority": rt_priority, "follower_cpu_share_median": float(np.median(foll)) if foll else float("nan"),
             "plant_cpu_share": share.get("plant", float("nan")),
             "sender_cpu_share": sum(v for n, v in share.items() if n.startswith("sender ")),
-            "total_cpu_share": sum(share.values()), "follower_counters": counters}
+            "total_cpu_share": sum(share.values()), "follower_counters": counters, "plant_overruns": plant_overruns,
+            "follower_rss_mb": _per_vessel(rss), "host_many": host_many}
 
 
 def _cpu_s(pids: dict) -> dict:
@@ -124,6 +135,39 @@ def _cpu_s(pids: dict) -> dict:
             continue
         out[name] = (int(fields[11]) + int(fields[12])) / tick
     return out
+
+
+def _rss_mb(pids: dict) -> dict:
+    """Resident set size (MB) of each of the swarm's processes still alive."""
+    out = {}
+    for name, pid in pids.items():
+        try:
+            kb = next(line.split()[1] for line in Path(f"/proc/{pid}/status").read_text().splitlines()
+                      if line.startswith("VmRSS:"))
+        except (OSError, StopIteration):
+            continue
+        out[name] = int(kb) / 1024.0
+    return out
+
+
+def _per_vessel(rss: dict) -> list[float]:
+    """Each follower's share of RSS: its process's, or a --host-many process's over its vessels."""
+    out = []
+    for name, mb in rss.items():
+        if name.startswith("autopilot ") and name != "autopilot 1":
+            out.append(mb)
+        elif name.startswith("autopilots "):  # "autopilots 2-11"
+            first, last = (int(x) for x in name.split()[1].split("-"))
+            out += [mb / (last - first + 1)] * (last - first + 1)
+    return out
+
+
+def _plant_overruns(plant_log: Path) -> int | None:
+    """The plant's own count of physics ticks that ran past their deadline (its last log line)."""
+    import re
+
+    found = re.findall(r"overruns (\d+)", plant_log.read_text(errors="replace")) if plant_log.exists() else []
+    return int(found[-1]) if found else None
 
 
 def _counters(log: Path, followers: int) -> dict:

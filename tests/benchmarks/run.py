@@ -17,6 +17,10 @@ each baseline) and writes the same as JSON. Benchmarks (``--only``; all by defau
               bare zenoh ping-pong (floor), in-process simulator (ceiling), one process's imports
   lockstep20  the same with 20 followers (not in --quick)
   realtime    real-time loop lateness at 50 Hz | a bare sleep loop's lateness (not in --quick)
+  scale20     20 real-time followers (usv-swarm) for 60 s: each follower's loop lateness p99, overruns,
+              plant overruns, RSS per vessel; one process per vessel at normal scheduling and at
+              SCHED_RR 20, and --host-many 10 (not in --quick)
+  scale50     the same with 50 followers, --host-many 25 (not in --quick)
   ingress     CPU per fuzzed MAVLink datagram through a follower's link, screened | the header screen
               alone, no screen (every datagram parsed), a bare recvfrom loop (bench_ingress.py)
 
@@ -28,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import platform
 import statistics
 import subprocess
@@ -201,13 +206,40 @@ def bench_realtime(a) -> list[Figure]:
             figure("real-time loop compute, 50 Hz", "ms", r["compute_ms"])]
 
 
+def _scale(a, followers: int, p99_target_ms: float, host_many: int) -> list[Figure]:
+    """N real-time followers at 50 Hz (usv-swarm) for 60 s, no flood: one process per vessel at
+    normal scheduling and with the loop threads at SCHED_RR 20 (rt_sched.py), and --host-many K
+    vessels per process at SCHED_RR 20, in the same run."""
+    from bench_flood import run_level
+
+    seconds = 20.0 if a.quick else 60.0
+    out, runs = [], {}
+    for i, (prio, k) in enumerate(((0, 1), (20, 1), (20, host_many))):
+        what = (f"{'SCHED_RR 20' if prio else 'normal scheduling'}, "
+                + ("one process per vessel" if k == 1 else f"--host-many {k}"))
+        target = f"0 overruns, p99 <= {p99_target_ms:g} ms"
+        try:
+            r = runs[(prio, k)] = run_level(0.0, followers, seconds, 60 + i, [], False, prio, k)
+        except RuntimeError as exc:  # e.g. 50 processes do not start on 2 cores
+            out.append(figure(f"{followers} real-time followers ({what}): {exc}", "ms", [math.inf], [], target, False))
+            continue
+        ok = r["overruns"] == 0 and max(r["lateness_p99_ms"]) <= p99_target_ms
+        out.append(figure(f"{followers} real-time followers, loop lateness p99 per follower ({what}; "
+                          f"{r['overruns']} overruns, plant overruns {r['plant_overruns']}, "
+                          f"{r['total_cpu_share']:.2f} cores)", "ms", r["lateness_p99_ms"], [], target, ok))
+        out.append(figure(f"{followers} real-time followers, autopilot RSS per vessel ({what})", "MB",
+                          r["follower_rss_mb"], [], "<= 60 MB", max(r["follower_rss_mb"]) <= 60.0))
+    return out
+
+
 BENCHES = {
     "controller": bench_controller, "loop": bench_loop, "plant": bench_plant, "publish": bench_publish,
     "sea": bench_sea, "ingress": bench_ingress,
     "lockstep": lambda a: _lockstep(a, 2, 40.0), "lockstep20": lambda a: _lockstep(a, 20, 10.0),
-    "realtime": bench_realtime,
+    "realtime": bench_realtime, "scale20": lambda a: _scale(a, 20, 1.0, 10),
+    "scale50": lambda a: _scale(a, 50, 2.0, 25),
 }
-NOT_QUICK = ("lockstep20", "realtime")
+NOT_QUICK = ("lockstep20", "realtime", "scale20", "scale50")
 
 
 def markdown(figs: list[Figure]) -> str:
