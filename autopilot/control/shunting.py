@@ -9,7 +9,7 @@ held input and keeps V in [-D, B] for any T; EULER is kept for comparison.
 
 from __future__ import annotations
 
-import math
+from math import exp, isfinite
 
 from .params import ShuntDisc
 
@@ -25,15 +25,26 @@ def shunting_step(
     v: float, e: float, a: float, b: float, d: float, dt_s: float, method: ShuntDisc
 ) -> float:
     """Advance V by dt_s with e held constant."""
-    f = e if e > 0.0 else 0.0
+    step = shunting_step_exact if method == ShuntDisc.EXACT else shunting_step_euler
+    return step(v, e, a, b, d, dt_s)
+
+
+def shunting_step_exact(v: float, e: float, a: float, b: float, d: float, dt_s: float) -> float:
+    """ShuntDisc.EXACT: the solution of (14) over dt_s for e held (the controller binds it once)."""
+    f = e if e > 0.0 else 0.0  # (15)
     g = -e if e < 0.0 else 0.0
-    if method == ShuntDisc.EXACT:
-        rate = a + f + g  # total decay rate, >= 0
-        if rate <= 0.0:
-            return v  # A = 0 and e = 0: dV/dt = 0
-        v_inf = (b * f - d * g) / rate  # in [-D, B]
-        if not math.isfinite(v_inf):  # b*f overflowed for |e| ~ 1e308: same value, other rounding
-            v_inf = b * (f / rate) - d * (g / rate)
-        return v_inf + (v - v_inf) * math.exp(-rate * dt_s)
+    rate = a + f + g  # total decay rate, >= 0
+    if rate <= 0.0:
+        return v  # A = 0 and e = 0: dV/dt = 0
+    v_inf = (b * f - d * g) / rate  # in [-D, B]
+    if not isfinite(v_inf):  # b*f overflowed for |e| ~ 1e308: same value, other rounding
+        v_inf = b * (f / rate) - d * (g / rate)
+    return v_inf + (v - v_inf) * exp(-rate * dt_s)
+
+
+def shunting_step_euler(v: float, e: float, a: float, b: float, d: float, dt_s: float) -> float:
+    """ShuntDisc.EULER: one forward-Euler step of (14), clipped to [-D, B]."""
+    f = e if e > 0.0 else 0.0  # (15)
+    g = -e if e < 0.0 else 0.0
     nxt = v + dt_s * (-a * v + (b - v) * f - (d + v) * g)
     return min(max(nxt, -d), b)
