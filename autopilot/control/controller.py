@@ -115,6 +115,20 @@ class FormationController:
     and one tick is written out flat in it (module docstring), one method per stage and variant.
     """
 
+    # Slots: the 30-odd per-tick constants read as fast as locals (no instance dict).
+    __slots__ = (
+        "params", "hull", "v_x", "v_y", "v_psi", "int_surge", "int_yaw",
+        "_z_gu", "_z_gv", "_z_gr", "_z_dv", "_primed", "_dv_primed", "_lead_u", "_lead_r",
+        # _bind: the variant
+        "_bio", "_ff_geometry", "_shunt", "_sat", "_cp_rate", "_dist_ff", "_smc", "_lead_u_on", "_lead_r_on",
+        # _bind: gains and constant products
+        "_d_m", "_k_u", "_k_v", "_k3", "_vl_sign", "_sh_a1", "_sh_b1", "_sh_d1", "_sh_a2", "_sh_b2", "_sh_d2",
+        "_sh_a3", "_sh_b3", "_sh_d3", "_u_ref_min_ms", "_u_ref_max_ms", "_deriv_tau_s", "_yr_max",
+        "_tau_u_max_n", "_tau_r_max_nm", "_lam1", "_lam1_m11", "_eta1", "_phi1", "_two_lam2", "_lam2_sq",
+        "_eta2", "_phi2", "_uf_min_ms", "_kv", "_sw2_sign", "_yr_lam", "_yr_eta", "_yr_phi", "_k6", "_k7",
+        "_m22_m33", "_m11_m22", "_d22_m22", "_m22_over_m11", "_d11_over_m11", "_m11_m22_over_m33", "_d33_over_m33",
+    )
+
     def __init__(self, params: ControllerParams) -> None:
         self.params = params
         p = params
@@ -129,7 +143,6 @@ class FormationController:
         """Resolve every parameter-dependent choice once: the variant's methods, and the gains and
         constant products each tick uses (the same products the pure functions form, so the same bits)."""
         m11, m22, m33, d11, d22, d33 = self.hull
-        smc = p.dynamic == DynamicLaw.SMC
         self._bio = p.virtual == VirtualLaw.BIOINSPIRED
         self._ff_geometry = p.ff_mode == FeedForward.GEOMETRY
         self._shunt = shunting_step_exact if p.sh_disc == ShuntDisc.EXACT else shunting_step_euler
@@ -137,8 +150,7 @@ class FormationController:
         self._cp_rate = p.yaw_mode == YawMode.CP_RATE
         self._dist_ff = p.dist_ff == 1
         self._lead_u_on, self._lead_r_on = p.act_lag_u_s > 0.0, p.act_lag_r_s > 0.0
-        self._surge = self._surge_smc if smc else self._surge_backstepping
-        self._yaw = self._yaw_backstepping if not smc else (self._yaw_rate_smc if self._cp_rate else self._sway_yaw_smc)
+        self._smc = p.dynamic == DynamicLaw.SMC
         # kinematics (2)-(17): (12) is (17) with k1, k2 in place of k
         self._d_m = p.cp_offset_m
         k = p.k_per_d * p.cp_offset_m if p.k_per_d > 0.0 else p.k
@@ -246,12 +258,20 @@ class FormationController:
                 self._z_dv, self._dv_primed, d_v_dot = d_v, True, 0.0
         else:
             d_u = d_v = d_r = d_v_dot = 0.0
-        tau_u_unsat, s_surge, int_u = self._surge(dt, u, v, r, g_u, g_u_dot, d_u)
+        if self._smc:
+            tau_u_unsat, s_surge, int_u = self._surge_smc(dt, u, v, r, g_u, g_u_dot, d_u)
+        else:
+            tau_u_unsat, s_surge, int_u = self._surge_backstepping(u, v, r, g_u, g_u_dot)
         if self._lead_u_on:
             tau_u_unsat = self._lead_u.update(tau_u_unsat, dt)  # thruster-lag compensation (ACT_LAG_U_S)
         lim = self._tau_u_max_n
         tau_u = -lim if tau_u_unsat < -lim else (lim if tau_u_unsat > lim else tau_u_unsat)  # limits.clamp
-        tau_r_unsat, s_yaw, int_r = self._yaw(dt, u, v, r, tau_u, g_v, g_v_dot, r_ref, r_ref_dot, d_u, d_v, d_v_dot, d_r)
+        if not self._smc:
+            tau_r_unsat, s_yaw, int_r = self._yaw_backstepping(u, v, r, r_ref, r_ref_dot)
+        elif self._cp_rate:
+            tau_r_unsat, s_yaw, int_r = self._yaw_rate_smc(dt, u, v, r, r_ref, r_ref_dot, d_r)
+        else:
+            tau_r_unsat, s_yaw, int_r = self._sway_yaw_smc(dt, u, v, r, tau_u, g_v, g_v_dot, d_u, d_v, d_v_dot, d_r)
         if self._lead_r_on:
             tau_r_unsat = self._lead_r.update(tau_r_unsat, dt)  # thruster-lag compensation (ACT_LAG_R_S)
         lim = self._tau_r_max_nm
@@ -294,14 +314,15 @@ class FormationController:
             vx = shunt(self.v_x, e_x, self._sh_a1, self._sh_b1, self._sh_d1, dt)
             vy = shunt(self.v_y, e_y, self._sh_a2, self._sh_b2, self._sh_d2, dt)
             vp = shunt(self.v_psi, e_psi, self._sh_a3, self._sh_b3, self._sh_d3, dt)
-            ff_v = e_psi if self._ff_geometry else vp
+            # the heading error of the feed-forward terms: e_psi (GEOMETRY), or as printed V_psi,
+            # except in the lever term of Gamma_u; cos(phi_d + e_psi) is cb
+            ff_v, c_lever_v = (e_psi, cb) if self._ff_geometry else (vp, cos(phi_d + vp))
         else:  # (12) (virtual_velocity.backstepping_velocity): the raw errors, e_psi in every term
-            vx, vy, vp, ff_v = e_x, e_y, e_psi, e_psi
+            vx, vy, vp, ff_v, c_lever_v = e_x, e_y, e_psi, e_psi, cb
         r_f, u_l, v_l, r_l = own.r_rads, leader.u_ms, leader.v_ms, leader.r_rads
         cv, sv, lr = cos(ff_v), sin(ff_v), l_d * r_l
-        g_u = self._k_u * vx + u_l * cv - v_l * sv + vy * r_f - lr * sin(phi_d + e_psi) + mu1
-        g_v = (self._k_v * vy - vx * r_f + u_l * sv + self._vl_sign * v_l * cv - d * r_f
-               + lr * cos(phi_d + ff_v) + mu2)
+        g_u = self._k_u * vx + u_l * cv - v_l * sv + vy * r_f - lr * sb + mu1  # sb = sin(phi_d + e_psi)
+        g_v = self._k_v * vy - vx * r_f + u_l * sv + self._vl_sign * v_l * cv - d * r_f + lr * c_lever_v + mu2
         g_r = r_l + self._k3 * vp
         lo, hi = self._u_ref_min_ms, self._u_ref_max_ms
         g_u = lo if lo > g_u else g_u  # min(max(g_u, lo), hi), NaN kept as max/min keep it
@@ -329,13 +350,13 @@ class FormationController:
             return tau, s1, integral
         return tau, s1, integral + inc_u
 
-    def _surge_backstepping(self, dt, u, v, r, g_u, g_u_dot, d_u):
+    def _surge_backstepping(self, u, v, r, g_u, g_u_dot):
         """(31) (backstepping.backstepping_surge)."""
         tau = self.hull.m11 * (-self._k6 * (u - g_u) - self._m22_over_m11 * v * r + self._d11_over_m11 * u + g_u_dot)
         return tau, nan, self.int_surge
 
     # --- yaw channel: returns (tau_r unsaturated, s2 / s_r or nan, new yaw integral) -------
-    def _sway_yaw_smc(self, dt, u, v, r, tau_u, g_v, g_v_dot, r_ref, r_ref_dot, d_u, d_v, d_v_dot, d_r):
+    def _sway_yaw_smc(self, dt, u, v, r, tau_u, g_v, g_v_dot, d_u, d_v, d_v_dot, d_r):
         """The printed sway SMC (23)-(30) (sliding_mode.sway_yaw_smc) with conditional integration."""
         m11, m22, m33, d11, d22, d33 = self.hull
         two_lam2, lam2_sq, integral = self._two_lam2, self._lam2_sq, self.int_yaw
@@ -360,7 +381,7 @@ class FormationController:
             return tau, s2, integral
         return tau, s2, integral + inc_r
 
-    def _yaw_rate_smc(self, dt, u, v, r, tau_u, g_v, g_v_dot, r_ref, r_ref_dot, d_u, d_v, d_v_dot, d_r):
+    def _yaw_rate_smc(self, dt, u, v, r, r_ref, r_ref_dot, d_r):
         """The cp_rate yaw-rate loop (sliding_mode.yaw_rate_smc) with conditional integration."""
         m11, m22, m33, _, _, d33 = self.hull
         lam, integral = self._yr_lam, self.int_yaw
@@ -377,7 +398,7 @@ class FormationController:
             return tau, s_r, integral
         return tau, s_r, integral + inc_r
 
-    def _yaw_backstepping(self, dt, u, v, r, tau_u, g_v, g_v_dot, r_ref, r_ref_dot, d_u, d_v, d_v_dot, d_r):
+    def _yaw_backstepping(self, u, v, r, r_ref, r_ref_dot):
         """(32) (backstepping.backstepping_yaw) with r_alpha = r_ref."""
         tau = self.hull.m33 * (-self._k7 * (r - r_ref) - self._m11_m22_over_m33 * u * v + self._d33_over_m33 * r
                                + r_ref_dot)
