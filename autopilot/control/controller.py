@@ -7,12 +7,12 @@ Inputs are explicit (own state, leader state, desired geometry, an optional dist
 estimate); ``update(dt_s, ...)`` returns the command (tau_u, tau_r) and a status record of every
 internal quantity. No I/O, no clocks, no globals: the caller owns time and transport.
 
-One tick is the composition of the public pure functions of the modules below (geometry,
-shunting, virtual_velocity, derivative, sliding_mode, backstepping, limits), written out flat
-here because the update runs at the control rate in Python: every choice the parameters make is
-resolved once (``_bind``), each tick runs only its own variant's arithmetic, in the same order of
-operations as those functions, so the result is the same to the bit
-(tests/test_controller_reference.py).
+One tick is the composition of the public pure functions of the modules beside this one
+(geometry, shunting, virtual_velocity, derivative, sliding_mode, backstepping, limits), written
+out flat here because the update runs at the control rate in Python: every choice the parameters
+make is resolved once (``_bind``); a tick runs only its own variant's arithmetic, with no
+intermediate records, in the same order of operations as those functions, so the result is the
+same to the bit (tests/test_controller_reference.py). Each step names the function it spells out.
 
 Sampled data: the caller runs ``update`` once per control period T and holds the command (ZOH).
 Within ``update`` the shunting state integrates the interval ending now with the error measured
