@@ -290,7 +290,9 @@ class FormationController:
     def _virtual_velocity(self, dt, own, leader, geom):
         """Formation errors (2)-(10) (geometry.formation_errors); shunting states (16) and the
         virtual velocities (17), or the raw errors and (12); Gamma_u clamped."""
-        d, l_d, phi_d, psi_f, psi_l = self._d_m, geom.dist_m, geom.angle_rad, own.psi_rad, leader.psi_rad
+        # (at most three names an assignment: more build a tuple at run time)
+        d, l_d, phi_d = self._d_m, geom.dist_m, geom.angle_rad
+        psi_f, psi_l = own.psi_rad, leader.psi_rad
         c, s = cos(psi_f), sin(psi_f)
         lx = leader.x_m - (own.x_m + d * c)  # (4), with P of (2)
         ly = leader.y_m - (own.y_m + d * s)
@@ -303,7 +305,8 @@ class FormationController:
         if e_psi == -pi:
             e_psi = pi
         b = phi_d + e_psi
-        cb, sb, l_dot, l_phi_dot = cos(b), sin(b), geom.dist_rate_ms, l_d * geom.angle_rate_rads
+        cb, sb = cos(b), sin(b)
+        l_dot, l_phi_dot = geom.dist_rate_ms, l_d * geom.angle_rate_rads
         mu1, mu2 = l_dot * cb - l_phi_dot * sb, l_dot * sb + l_phi_dot * cb  # (10)
         dist_m = hypot(lx, ly)
         angle_rad = remainder(atan2(-ly, -lx) - psi_l, TWO_PI)
@@ -316,10 +319,15 @@ class FormationController:
             vp = shunt(self.v_psi, e_psi, self._sh_a3, self._sh_b3, self._sh_d3, dt)
             # the heading error of the feed-forward terms: e_psi (GEOMETRY), or as printed V_psi,
             # except in the lever term of Gamma_u; cos(phi_d + e_psi) is cb
-            ff_v, c_lever_v = (e_psi, cb) if self._ff_geometry else (vp, cos(phi_d + vp))
+            if self._ff_geometry:
+                ff_v, c_lever_v = e_psi, cb
+            else:
+                ff_v, c_lever_v = vp, cos(phi_d + vp)
         else:  # (12) (virtual_velocity.backstepping_velocity): the raw errors, e_psi in every term
-            vx, vy, vp, ff_v, c_lever_v = e_x, e_y, e_psi, e_psi, cb
-        r_f, u_l, v_l, r_l = own.r_rads, leader.u_ms, leader.v_ms, leader.r_rads
+            vx, vy, vp = e_x, e_y, e_psi
+            ff_v, c_lever_v = e_psi, cb
+        r_f, r_l = own.r_rads, leader.r_rads
+        u_l, v_l = leader.u_ms, leader.v_ms
         cv, sv, lr = cos(ff_v), sin(ff_v), l_d * r_l
         g_u = self._k_u * vx + u_l * cv - v_l * sv + vy * r_f - lr * sb + mu1  # sb = sin(phi_d + e_psi)
         g_v = self._k_v * vy - vx * r_f + u_l * sv + self._vl_sign * v_l * cv - d * r_f + lr * c_lever_v + mu2
