@@ -91,8 +91,8 @@ def run_level(rate: float, followers: int, seconds: float, instance: int, pool: 
         try:
             out, err = sw.communicate(timeout=seconds * 3 + 120)
         except subprocess.TimeoutExpired:  # stop what it started (by its PID) before the folder goes
-            sw.send_signal(signal.SIGINT)
-            sw.communicate(timeout=60)
+            sw.send_signal(signal.SIGINT)  # it stops its vessels (up to 15 s each) before it exits
+            sw.communicate(timeout=15 * (followers + 3))
             stop.set()
             raise RuntimeError(f"{followers} followers: the swarm did not end within {seconds * 3 + 120:.0f} s")
         stop.set()

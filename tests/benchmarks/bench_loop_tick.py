@@ -18,8 +18,9 @@ which on a shared machine leaves out the time other processes held the core.
 ``pace_s`` > 0 sleeps that long before each tick (not timed), as the real loop does between its
 deadlines: the tick then runs with caches, branch predictors and (on a VM) the vCPU gone cold,
 which on this 2-core VM makes the same tick 3-4 times dearer than back to back (measured
-2026-12-17: 190 -> 760 us beyond the law, the law 41 -> 115 us). The back-to-back figure is the
-code's cost; the paced one is what a vessel's loop really takes from the CPU budget.
+2026-12-17: 190 -> 760 us beyond the law, the law 41 -> 115 us as it was composed then; 225 ->
+832 and 22 -> 54 us with the flat law). The back-to-back figure is the code's cost; the paced one
+is what a vessel's loop really takes from the CPU budget.
 """
 
 from __future__ import annotations

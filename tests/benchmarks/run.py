@@ -19,8 +19,8 @@ each baseline) and writes the same as JSON. Benchmarks (``--only``; all by defau
   realtime    real-time loop lateness at 50 Hz | a bare sleep loop's lateness (not in --quick)
   scale20     20 real-time followers (usv-swarm) for 60 s: each follower's loop lateness p99, overruns,
               plant overruns, RSS per vessel; one process per vessel at normal scheduling and at
-              SCHED_RR 20, and --host-many 10 (not in --quick)
-  scale50     the same with 50 followers, --host-many 25 (not in --quick)
+              SCHED_RR 20, and --host-many 10 at SCHED_RR 20 (not in --quick)
+  scale50     50 followers, one process per vessel and --host-many 25, both at SCHED_RR 20 (not in --quick)
   ingress     CPU per fuzzed MAVLink datagram through a follower's link, screened | the header screen
               alone, no screen (every datagram parsed), a bare recvfrom loop (bench_ingress.py)
 
@@ -206,15 +206,15 @@ def bench_realtime(a) -> list[Figure]:
             figure("real-time loop compute, 50 Hz", "ms", r["compute_ms"])]
 
 
-def _scale(a, followers: int, p99_target_ms: float, host_many: int) -> list[Figure]:
-    """N real-time followers at 50 Hz (usv-swarm) for 60 s, no flood: one process per vessel at
-    normal scheduling and with the loop threads at SCHED_RR 20 (rt_sched.py), and --host-many K
-    vessels per process at SCHED_RR 20, in the same run."""
+def _scale(a, followers: int, p99_target_ms: float, configs) -> list[Figure]:
+    """N real-time followers at 50 Hz (usv-swarm) for 60 s, no flood, for each (loop priority,
+    vessels per process) in ``configs``: one process per vessel at normal scheduling or with the
+    loop threads at SCHED_RR 20 (rt_sched.py), or --host-many K, in the same run."""
     from bench_flood import run_level
 
     seconds = 20.0 if a.quick else 60.0
     out, runs = [], {}
-    for i, (prio, k) in enumerate(((0, 1), (20, 1), (20, host_many))):
+    for i, (prio, k) in enumerate(configs):
         what = (f"{'SCHED_RR 20' if prio else 'normal scheduling'}, "
                 + ("one process per vessel" if k == 1 else f"--host-many {k}"))
         target = f"0 overruns, p99 <= {p99_target_ms:g} ms"
@@ -236,8 +236,8 @@ BENCHES = {
     "controller": bench_controller, "loop": bench_loop, "plant": bench_plant, "publish": bench_publish,
     "sea": bench_sea, "ingress": bench_ingress,
     "lockstep": lambda a: _lockstep(a, 2, 40.0), "lockstep20": lambda a: _lockstep(a, 20, 10.0),
-    "realtime": bench_realtime, "scale20": lambda a: _scale(a, 20, 1.0, 10),
-    "scale50": lambda a: _scale(a, 50, 2.0, 25),
+    "realtime": bench_realtime, "scale20": lambda a: _scale(a, 20, 1.0, ((0, 1), (20, 1), (20, 10))),
+    "scale50": lambda a: _scale(a, 50, 2.0, ((20, 1), (20, 25))),
 }
 NOT_QUICK = ("lockstep20", "realtime", "scale20", "scale50")
 
@@ -269,7 +269,11 @@ def main(argv: list[str] | None = None) -> int:
     figs = []
     for n in names:
         t0 = time.monotonic()
-        figs += BENCHES[n](a)
+        try:
+            figs += BENCHES[n](a)
+        except Exception as exc:  # noqa: BLE001 - one benchmark's failure must not lose the others' figures
+            print(f"{n}: failed: {exc!r}", file=sys.stderr, flush=True)
+            figs.append(figure(f"{n}: failed ({type(exc).__name__}: {str(exc)[:80]})", "-", [math.nan], met=False))
         print(f"{n}: {time.monotonic() - t0:.1f} s", file=sys.stderr, flush=True)
     print(markdown(figs))
     if a.json:
