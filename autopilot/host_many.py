@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import logging
 import signal
+import sys
 import threading
 
 from autopilot.config import AutopilotConfig
@@ -50,7 +51,7 @@ def run_many(cfgs: list[AutopilotConfig]) -> int:
         for cfg in cfgs:
             procs.append(AutopilotProcess(cfg))
     except OSError as exc:
-        print(f"usv-autopilot: cannot start vessel {cfg.sysid} ({cfg.source}): {exc}", flush=True)
+        print(f"usv-autopilot: cannot start vessel {cfg.sysid} ({cfg.source}): {exc}", file=sys.stderr, flush=True)
         for p in procs:
             p.close()
         return 1
