@@ -8,8 +8,10 @@ pymavlink, zenoh) and, since their ticks run the same code, the CPU caches (a ti
 costs 3-4 times the same tick run hot here: tests/benchmarks/bench_loop_tick.py). The GIL
 serializes their ticks; each loop keeps its own absolute deadlines.
 
-Why: on 2 cores one process per vessel holds about 20 followers at 50 Hz; 50 do not start
-(tests/benchmarks/run.py --only scale50). For SITL swarms only: on a boat one vessel, one process.
+Why: on 2 cores 50 vessels one process each need 4 GB and more CPU than there is
+(tests/benchmarks/run.py --only scale20,scale50: README "Real-time scale"); hosted 25 to a
+process they take 15 MB each, though their loop threads then queue for one GIL. For SITL swarms
+only: on a boat one vessel, one process.
 
 Fails together: a bad file is exit 2 naming it (nothing started); a vessel that cannot start
 stops the ones already built (exit 1); a loop that ends without a stop being asked stops the

@@ -31,7 +31,7 @@ parameter sets, mode changes and leader telemetry (a ground station needs the ke
 --rt-priority N runs every vessel's loop thread, and the plant's, at SCHED_RR priority N (rt_sched.py):
 on a box shared by many vessels its lateness then stays well under a millisecond under load.
 --host-many K runs K followers per autopilot process (autopilot/host_many.py), each still its own
-vehicle, zenoh participant and MCAP: what lets 50 followers run on 2 cores.
+vehicle, zenoh participant and MCAP, sharing one interpreter (a sixth of the memory a vessel).
 
 N other than the scenario's own follower count generates a V: follower i at 6 (i // 2 + 1) m,
 +-135 deg from the leader's heading (starboard for even i), starting 3 m behind its slot.
