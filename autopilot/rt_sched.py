@@ -27,11 +27,6 @@ from collections import Counter
 log = logging.getLogger("usv-autopilot")
 
 
-def current() -> tuple[int, int]:
-    """(policy, priority) of the calling thread."""
-    return os.sched_getscheduler(0), os.sched_getparam(0).sched_priority
-
-
 def raise_loop_priority(priority: int, counters: Counter) -> bool:
     """SCHED_RR at ``priority`` for the calling thread; True if granted (or nothing asked)."""
     if priority <= 0:

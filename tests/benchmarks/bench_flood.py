@@ -26,6 +26,7 @@ import sys
 import tempfile
 import multiprocessing as mp
 import os
+import re
 import signal
 import time
 from pathlib import Path
@@ -164,8 +165,6 @@ def _per_vessel(rss: dict) -> list[float]:
 
 def _plant_overruns(plant_log: Path) -> int | None:
     """The plant's own count of physics ticks that ran past their deadline (its last log line)."""
-    import re
-
     found = re.findall(r"overruns (\d+)", plant_log.read_text(errors="replace")) if plant_log.exists() else []
     return int(found[-1]) if found else None
 

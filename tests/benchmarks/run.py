@@ -213,13 +213,13 @@ def _scale(a, followers: int, p99_target_ms: float, configs) -> list[Figure]:
     from bench_flood import run_level
 
     seconds = 20.0 if a.quick else 60.0
-    out, runs = [], {}
+    out = []
     for i, (prio, k) in enumerate(configs):
         what = (f"{'SCHED_RR 20' if prio else 'normal scheduling'}, "
                 + ("one process per vessel" if k == 1 else f"--host-many {k}"))
         target = f"0 overruns, p99 <= {p99_target_ms:g} ms"
         try:
-            r = runs[(prio, k)] = run_level(0.0, followers, seconds, 60 + i, [], False, prio, k)
+            r = run_level(0.0, followers, seconds, 60 + i, [], False, prio, k)
         except RuntimeError as exc:  # e.g. 50 processes do not start on 2 cores
             out.append(figure(f"{followers} real-time followers ({what}): {exc}", "ms", [math.inf], [], target, False))
             continue
