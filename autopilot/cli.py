@@ -3,8 +3,9 @@
     usv-autopilot --config VESSEL.toml [--sysid N] [--role R] [--endpoint EP ...] [--zenoh EP]
                   [--rate-hz HZ] [--pacing realtime|lockstep] [--log-dir DIR] [--param-file FILE]
     usv-autopilot --config VESSEL.toml --check-config      validate, print, exit 0 (ok) or 2
-    usv-autopilot --host-many A.toml B.toml ... [--check-config]   several vessels, one process
-                  (SITL swarms on few cores: autopilot/host_many.py; the other flags do not apply)
+    usv-autopilot --host-many A.toml B.toml ... [--host-loop shared|threads] [--check-config]
+                  several vessels, one process (SITL swarms on few cores: autopilot/host_many.py;
+                  the other flags do not apply)
     usv-autopilot --version
 
 Exit codes: 0 clean stop (SIGINT/SIGTERM: MCAP closed), 2 bad configuration (one line per field)
@@ -29,6 +30,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--config", help="vessel TOML file")
     ap.add_argument("--host-many", nargs="+", metavar="VESSEL.toml",
                     help="several vessels in this one process, each its own vehicle, zenoh participant and MCAP")
+    ap.add_argument("--host-loop", choices=("shared", "threads"), default=None,
+                    help="with --host-many: the real-time vessels' ticks from one thread in deadline order "
+                         "(shared, the default) or a loop thread each (threads)")
     ap.add_argument("--check-config", action="store_true", help="validate the configuration and exit")
     add_version_flag(ap)
     ap.add_argument("--sysid", type=int)
@@ -58,6 +62,9 @@ def _main(argv: list[str] | None) -> int:
                         format=f"%(asctime)s %(name)s{who} %(levelname)s %(message)s")
     if args.host_many:
         return _host_many(args)
+    if args.host_loop is not None:
+        print("usv-autopilot: error: --host-loop applies to --host-many only", file=sys.stderr)
+        return 2
     if not args.config:
         print("usv-autopilot: error: --config FILE (or --host-many FILE ...) is required", file=sys.stderr)
         return 2
@@ -116,7 +123,7 @@ def _host_many(args) -> int:
     if args.check_config:
         print(f"{len(cfgs)} vessels ok (sysids {', '.join(str(c.sysid) for c in cfgs)})")
         return 0
-    return run_many(cfgs)
+    return run_many(cfgs, loop_threads=args.host_loop == "threads")
 
 
 OVERRIDES = ("sysid", "role", "endpoint", "zenoh", "rate_hz", "pacing", "log_dir", "param_file")

@@ -2,15 +2,21 @@
 
 Each vessel is still its own vehicle: its own ``AutopilotProcess`` with its own MAVLink link
 (sysid, ports, signing), zenoh session (a participant with its own liveliness token), MCAP file,
-parameter file, pacer and loop thread (``loop-<sysid>``; ``[loop] rt_priority`` applies to it).
-What they share is the interpreter: the imports (about 55 MB of a vessel's 72 MB RSS: numpy,
-pymavlink, zenoh) and, since their ticks run the same code, the CPU caches (a tick paced alone
-costs 3-4 times the same tick run hot here: tests/benchmarks/bench_loop_tick.py). The GIL
-serializes their ticks; each loop keeps its own absolute deadlines.
+parameter file and fixed-rate deadlines (its own overrun count). What they share is the
+interpreter: the imports (about 55 MB of a vessel's 72 MB RSS: numpy, pymavlink, zenoh) and,
+since their ticks run the same code, the CPU caches (a tick paced alone costs 3-4 times the same
+tick run hot here: tests/benchmarks/bench_loop_tick.py).
+
+The loops: in real time one thread (``loop-<sysid>`` of the vessel whose tick it runs, for the
+log; ``[loop] rt_priority`` applies to it) serves every vessel's deadlines in order, staggered
+over the period (tick_scheduler.py): their ticks never queue for the GIL behind one another.
+``--host-loop threads`` gives each vessel its own loop thread instead (as before; measured
+against it in tests/benchmarks/run.py --only scale20). Lockstep vessels always have a loop
+thread each: each waits for its own plant states.
 
 Why: on 2 cores 50 vessels one process each need 4 GB and more CPU than there is
 (tests/benchmarks/run.py --only scale20,scale50: README "Real-time scale"); hosted 25 to a
-process they take 15 MB each, though their loop threads then queue for one GIL. For SITL swarms
+process they take 15 MB each. For SITL swarms
 only: on a boat one vessel, one process.
 
 Fails together: a bad file is exit 2 naming it (nothing started); a vessel that cannot start
@@ -21,11 +27,17 @@ others (exit 1). SIGINT/SIGTERM stop every loop; every vessel then closes its MC
 from __future__ import annotations
 
 import logging
+import select
 import signal
 import sys
 import threading
+import time
+from typing import Callable
+from collections import Counter
 
 from autopilot.config import AutopilotConfig
+from autopilot.rt_sched import raise_loop_priority
+from autopilot.tick_scheduler import serve
 
 log = logging.getLogger("usv-autopilot")
 JOIN_POLL_S = 0.2  # how often the main thread looks for a loop that ended
@@ -45,7 +57,62 @@ def check_unique(cfgs: list[AutopilotConfig]) -> list[str]:
     return out
 
 
-def run_many(cfgs: list[AutopilotConfig]) -> int:
+class HostedInput:
+    """The hosted vessels' UDP MAVLink endpoints, read by the loop thread while it waits for the
+    next deadline (instead of a reader thread per endpoint: ten vessels' readers woken at once by
+    the leader's 10 Hz streams queued for the GIL ahead of the loop, a lateness of 5-15 ms every
+    100-120 ms). Ticks come first: ``wait`` returns by its timeout, and stops reading endpoints
+    once it is reached (one endpoint's drain, at most DRAIN_FRAMES frames, can overrun it); the
+    last part of a millisecond is slept, not polled (poll's timeout is in whole milliseconds).
+    TCP endpoints keep their reader threads (one ground station at a time, rarely busy)."""
+
+    def __init__(self, links, clock: Callable[[], float] = time.monotonic) -> None:
+        self.clock = clock
+        self.ends = {fd: (link, conn) for link in links for fd, conn in link.udp_fds().items()}
+        self._poll = select.poll()
+        for fd in self.ends:
+            self._poll.register(fd, select.POLLIN)
+        self._turn = 0  # which endpoint is read first: rotates, so a flooded one cannot starve the rest
+
+    def wait(self, timeout_s: float) -> None:
+        horizon = self.clock() + timeout_s
+        ms = int(timeout_s * 1e3)
+        if ms <= 0:
+            time.sleep(max(timeout_s, 0.0))
+            return
+        ready = [fd for fd, _ in self._poll.poll(ms)]
+        if not ready:
+            return
+        self._turn = (self._turn + 1) % len(ready)
+        for fd in ready[self._turn:] + ready[:self._turn]:
+            link, conn = self.ends[fd]
+            link.drain(conn)
+            if self.clock() >= horizon:
+                return
+
+
+def serve_hosted(shared: list, asked: threading.Event) -> None:
+    """The real-time vessels' ticks from the calling thread in deadline order (tick_scheduler.py),
+    their UDP MAVLink endpoints read between the ticks (HostedInput), until a stop is asked."""
+    me = threading.current_thread()
+    names = [f"loop-{p.cfg.sysid}" for p in shared]
+
+    def before(i: int) -> None:  # the tick's log lines name its vessel, as with a thread each
+        me.name = names[i]
+
+    for p in shared:
+        p.start(udp_readers=False)
+    inputs = HostedInput([p.link for p in shared])
+    refused: Counter = Counter()
+    raise_loop_priority(max(p.cfg.rt_priority for p in shared), refused)  # after every reader thread started
+    for p in shared:
+        p.counters.update(refused)
+    serve([p.pacer.timer for p in shared], [p._tick for p in shared],
+          lambda: asked.is_set() or any(p.stop.is_set() for p in shared), sleep=inputs.wait, before=before)
+
+
+def _build(cfgs: list[AutopilotConfig]):
+    """Every vessel's AutopilotProcess, or None (one line said why) with the ones built closed."""
     from autopilot.process import AutopilotProcess
 
     procs: list[AutopilotProcess] = []
@@ -56,6 +123,16 @@ def run_many(cfgs: list[AutopilotConfig]) -> int:
         print(f"usv-autopilot: cannot start vessel {cfg.sysid} ({cfg.source}): {exc}", file=sys.stderr, flush=True)
         for p in procs:
             p.close()
+        return None
+    return procs
+
+
+def run_many(cfgs: list[AutopilotConfig], loop_threads: bool = False) -> int:
+    """Every vessel of ``cfgs`` in this process. The real-time ones' ticks run from one thread in
+    deadline order (tick_scheduler.py), unless ``loop_threads`` (a loop thread each, as lockstep
+    vessels always have: each waits for its own plant states)."""
+    procs = _build(cfgs)
+    if procs is None:
         return 1
     asked = threading.Event()
 
@@ -68,16 +145,26 @@ def run_many(cfgs: list[AutopilotConfig]) -> int:
     signal.signal(signal.SIGTERM, on_signal)
     failed: list[int] = []
 
-    def loop(p) -> None:
-        try:
-            p.run()
-        finally:
-            if not asked.is_set():  # ended by itself: the others stop too
-                failed.append(p.cfg.sysid)
-                log.error("vessel %d: loop ended unasked; stopping the %d others", p.cfg.sysid, len(procs) - 1)
-                on_signal(None, None)
+    def ended(sysids: list[int]) -> None:
+        if not asked.is_set():  # ended by itself: the others stop too
+            failed.extend(sysids)
+            log.error("vessel %s: loop ended unasked; stopping the %d others", ",".join(map(str, sysids)),
+                      len(procs) - len(sysids))
+            on_signal(None, None)
 
-    threads = [threading.Thread(target=loop, args=(p,), name=f"loop-{p.cfg.sysid}") for p in procs]
+    def guarded(body, vessels: list) -> Callable[[], None]:
+        def go() -> None:
+            try:
+                body()
+            finally:  # which vessel stopped (or all, if the loop itself failed)
+                ended([p.cfg.sysid for p in vessels if p.stop.is_set()] or [p.cfg.sysid for p in vessels])
+        return go
+
+    shared = [] if loop_threads else [p for p in procs if not p.lockstep]
+    threads = [threading.Thread(target=guarded(p.run, [p]), name=f"loop-{p.cfg.sysid}") for p in procs if p not in shared]
+    if shared:
+        threads.append(threading.Thread(target=guarded(lambda: serve_hosted(shared, asked), shared),
+                                        name=f"loop-{shared[0].cfg.sysid}"))
     try:
         for t in threads:
             t.start()

@@ -37,30 +37,53 @@ class FixedRateLoop:
         self._next = 0
         self.overruns = 0  # ticks whose work ran past the next deadline
         self.skipped_total = 0
+        self._pending_skip = 0  # dropped by take_due, reported with the next tick it serves
+
+    def start(self, t0_s: float) -> None:
+        """Set the first deadline (t0) instead of taking it at the first wait: a scheduler serving
+        several loops staggers them (tick_scheduler.py)."""
+        self._t0, self._next = t0_s, 0
+
+    @property
+    def next_deadline_s(self) -> float:
+        """The deadline to serve next (after a start or the first wait)."""
+        return self._t0 + self._next * self.period_s
+
+    def _drop_missed(self, now: float) -> int:
+        """If the previous tick overran one or more deadlines, drop them (counted) and move to
+        the next deadline still in the future: deadlines never drift and never bunch up."""
+        k = self._next
+        if now <= self._t0 + (k + 1) * self.period_s:  # not past the deadline after k
+            return 0
+        k_now = int(math.floor((now - self._t0) / self.period_s))
+        skipped = k_now + 1 - k
+        self._next = k_now + 1
+        self.overruns += 1
+        self.skipped_total += skipped
+        return skipped
 
     def wait_next(self) -> TickTiming:
-        """Sleep until the next deadline and return its timing.
-
-        If the previous tick overran one or more deadlines, they are dropped (counted) and the
-        loop resumes at the next deadline still in the future: deadlines never drift and
-        never bunch up.
-        """
+        """Sleep until the next deadline and return its timing (missed deadlines dropped)."""
         now = self._clock()
         if self._t0 is None:
-            self._t0 = now
-            self._next = 0
-        k = self._next
-        deadline = self._t0 + k * self.period_s
-        skipped = 0
-        if now > deadline + self.period_s:  # missed at least the deadline after k
-            k_now = int(math.floor((now - self._t0) / self.period_s))
-            skipped = k_now + 1 - k
-            k = k_now + 1
-            deadline = self._t0 + k * self.period_s
-            self.overruns += 1
-            self.skipped_total += skipped
+            self.start(now)
+        skipped = self._drop_missed(now)
+        deadline = self.next_deadline_s
         if deadline > now:
             self._sleep(deadline - now)
         start = self._clock()
+        k = self._next
         self._next = k + 1
         return TickTiming(k, deadline, start, skipped)
+
+    def take_due(self, now: float) -> TickTiming | None:
+        """Without sleeping, for a scheduler serving several loops: the tick due at ``now`` (it
+        starts now), or None if none is due yet (missed deadlines are dropped first, as in
+        ``wait_next``; the count goes with the next tick served)."""
+        self._pending_skip += self._drop_missed(now)
+        deadline = self.next_deadline_s
+        if deadline > now:
+            return None
+        k, skipped = self._next, self._pending_skip
+        self._next, self._pending_skip = k + 1, 0
+        return TickTiming(k, deadline, now, skipped)

@@ -56,6 +56,7 @@ log = logging.getLogger("usv-autopilot")
 # with a key signs everything it sends, so in a signed formation an unsigned fix is a spoof, refused
 # before the plausibility gate, which a spoofer could otherwise hold in a disagreement failsafe).
 # Other telemetry and reads pass unsigned: an unsigned GCS still sees the vessel.
+DRAIN_FRAMES = 16  # frames one drain() reads at most before its caller looks at the clock again
 UNSIGNED_REFUSED = {mav.MAVLINK_MSG_ID_PARAM_SET, mav.MAVLINK_MSG_ID_COMMAND_LONG, mav.MAVLINK_MSG_ID_COMMAND_INT,
                     mav.MAVLINK_MSG_ID_SETUP_SIGNING, mav.MAVLINK_MSG_ID_SET_MODE, mav.MAVLINK_MSG_ID_MISSION_COUNT,
                     mav.MAVLINK_MSG_ID_MISSION_ITEM, mav.MAVLINK_MSG_ID_MISSION_ITEM_INT,
@@ -145,6 +146,7 @@ class MavlinkLink:
         self._send_lock = threading.Lock()
         self._stop = threading.Event()
         self._readers: list[threading.Thread] = []
+        self._on_message: Callable[[object], None] | None = None
         self.signing_store: SigningStore | None = None
         if signing_key_file is not None:
             key = load_signing_key(signing_key_file)  # never logged
@@ -158,11 +160,37 @@ class MavlinkLink:
         if self.screen is not None:
             self.set_screen_rule(screen_rule)  # after signing: a signed link reads some ids only signed
 
-    def start(self, on_message: Callable[[object], None]) -> None:
+    def start(self, on_message: Callable[[object], None], udp_readers: bool = True) -> None:
+        """A reader thread per endpoint; with ``udp_readers`` False none for the UDP ones, which
+        the caller then reads with ``drain`` when ``udp_fds`` are readable (host_many.py: one
+        thread polls every hosted vessel's sockets instead of a thread each waking at once)."""
+        self._on_message = on_message
+        conns = self.conns if udp_readers else [c for c in self.conns if c not in self._udp]
+        if not udp_readers:
+            for g in self.guards:
+                g.wait_s = 0.0
         self._readers = [threading.Thread(target=self._reader, args=(c, on_message), daemon=True,
-                                          name=f"mavlink-rx-{self.sysid}") for c in self.conns]
+                                          name=f"mavlink-rx-{self.sysid}") for c in conns]
         for r in self._readers:
             r.start()
+
+    def udp_fds(self) -> dict[int, object]:
+        """File descriptor -> UDP endpoint, for a caller that reads them (``start(udp_readers=False)``)."""
+        return {c.port.fileno(): c for c in self._udp}
+
+    def drain(self, conn) -> None:
+        """The frames waiting on one UDP endpoint, without blocking; at most DRAIN_FRAMES a call
+        (the caller's poll says when there are more), so a flood cannot hold its thread."""
+        for _ in range(DRAIN_FRAMES):
+            try:
+                msg = conn.recv_match(blocking=False)
+            except Exception as exc:  # noqa: BLE001 - socket errors, malformed frames
+                self.counters["rejected_input"] += 1
+                log.debug("mavlink read error: %s", exc)
+                continue
+            if msg is None:
+                return
+            self._handle(msg, self._on_message)
 
     def set_screen_rule(self, rule: ScreenRule) -> None:
         """What the vessel reads, from whom: in Python at once, in the kernel on every UDP socket."""
@@ -182,18 +210,21 @@ class MavlinkLink:
                 self.counters["rejected_input"] += 1
                 log.debug("mavlink read error: %s", exc)
                 continue
-            if msg is None or msg.get_type() == "BAD_DATA":
-                if msg is not None:
-                    self.counters["rejected_input"] += 1
-                continue
-            if msg.get_srcSystem() == self.sysid:
-                continue
-            try:
-                on_message(msg)
-            except Exception:  # noqa: BLE001 - a handler's bug must not take the link down with it
-                self.counters["handler_errors"] += 1
-                if self.counters["handler_errors"] == 1:  # the first with its traceback, then counted only
-                    log.exception("handling %s failed; the link goes on (further failures counted)", msg.get_type())
+            if msg is not None:
+                self._handle(msg, on_message)
+
+    def _handle(self, msg, on_message) -> None:
+        if msg.get_type() == "BAD_DATA":
+            self.counters["rejected_input"] += 1
+            return
+        if msg.get_srcSystem() == self.sysid:
+            return
+        try:
+            on_message(msg)
+        except Exception:  # noqa: BLE001 - a handler's bug must not take the link down with it
+            self.counters["handler_errors"] += 1
+            if self.counters["handler_errors"] == 1:  # the first with its traceback, then counted only
+                log.exception("handling %s failed; the link goes on (further failures counted)", msg.get_type())
 
     def _allow_unsigned(self, mav_obj, msg_id: int) -> bool:
         """With signing on, what UNSIGNED_REFUSED names is refused unsigned (and counted); the rest passes."""

@@ -112,6 +112,13 @@ def screen_rule(sysid: int, store: ParamStore, role) -> ScreenRule:
     return ScreenRule(sysid, VEHICLE_MSG_IDS, LEADER_MSG_IDS, int(store.get("FOLL_SYSID")) if role.tracks_leader else None)
 
 
+def announce(cfg: AutopilotConfig) -> None:
+    log.info("autopilot %d (%s) %s at %.0f Hz, zenoh %s, mavlink %s", cfg.sysid, cfg.role.value, cfg.pacing.value,
+             cfg.rate_hz, cfg.zenoh_endpoint, ", ".join(cfg.endpoints))
+    sys.stdout.write("ready\n")  # one write: with --host-many, vessels' threads say it at once
+    sys.stdout.flush()
+
+
 class AutopilotProcess:
     def __init__(self, cfg: AutopilotConfig) -> None:
         self.cfg = cfg
@@ -177,9 +184,8 @@ class AutopilotProcess:
         log.info("parameter %s = %r", name, self.store.get(name))
 
     def _boot_ms(self, own) -> int:
-        if self.lockstep and own is not None:
-            return own.stamp_ns // 1_000_000
-        return int((time.monotonic() - self.t_start) * 1e3)
+        sim = self.lockstep and own is not None
+        return own.stamp_ns // 1_000_000 if sim else int((time.monotonic() - self.t_start) * 1e3)
 
     def _keep_gcs_fed(self) -> None:
         """Lockstep with no plant tick for a while: heartbeats go on."""
@@ -191,13 +197,15 @@ class AutopilotProcess:
         self.stop.set()
         self.own_input.event.set()
 
+    def start(self, rt_priority: bool = False, udp_readers: bool = True) -> None:
+        """MAVLink readers (not for UDP if the host reads them: host_many.py), priority, "ready"."""
+        self.link.start(self._on_mavlink, udp_readers)
+        if rt_priority:  # this thread only, after the readers: a thread inherits its creator's policy
+            raise_loop_priority(self.cfg.rt_priority, self.counters)
+        announce(self.cfg)
+
     def run(self) -> int:
-        self.link.start(self._on_mavlink)
-        raise_loop_priority(self.cfg.rt_priority, self.counters)  # this thread only: the rest are started
-        log.info("autopilot %d (%s) %s at %.0f Hz, zenoh %s, mavlink %s", self.cfg.sysid, self.cfg.role.value,
-                 self.cfg.pacing.value, self.cfg.rate_hz, self.cfg.zenoh_endpoint, ", ".join(self.cfg.endpoints))
-        sys.stdout.write("ready\n")  # one write: with --host-many, vessels' threads say it at once
-        sys.stdout.flush()
+        self.start(rt_priority=True)
         while not self.stop.is_set():
             tick = self.pacer.next_tick()
             if tick is not None and not self.stop.is_set():
@@ -266,9 +274,8 @@ class AutopilotProcess:
         self.stop.set()
         self.link.close()
         self.rec.add_metadata("params", params_metadata(self.store))
-        self.rec.add_metadata("counters", {"rejected_state": self.own_input.rejected,
-                                           "unsigned_refused": self.counters["unsigned_refused"],
-                                           "overruns": self.pacer.overruns, **self.counters})
+        self.rec.add_metadata("counters", {"rejected_state": self.own_input.rejected, "overruns": self.pacer.overruns,
+                                           "unsigned_refused": self.counters["unsigned_refused"], **self.counters})
         self.rec.close()
         self.zenoh.close()
         log.info("stopped")

@@ -73,6 +73,7 @@ class UdpinGuard:
         self.clients: OrderedDict[tuple, float] = OrderedDict()  # address -> wall time last heard
         self._buckets: dict[tuple, list[float]] = {}  # address -> [tokens, time]
         self._src: tuple | None = None
+        self.wait_s = WAIT_S  # 0: never wait (a host polling its vessels' sockets itself: MavlinkLink.drain)
         self._poll = select.poll()
         self._poll.register(conn.port, select.POLLIN)
         conn.recv = self.recv
@@ -92,7 +93,7 @@ class UdpinGuard:
                 if exc.errno not in (errno.EAGAIN, errno.EWOULDBLOCK, errno.ECONNREFUSED):
                     raise
                 now = time.monotonic()
-                deadline = now + WAIT_S if deadline is None else deadline
+                deadline = now + self.wait_s if deadline is None else deadline
                 if now >= deadline or not self._poll.poll(1e3 * (deadline - now)):
                     return ""
                 continue

@@ -31,7 +31,9 @@ parameter sets, mode changes and leader telemetry (a ground station needs the ke
 --rt-priority N runs every vessel's loop thread, and the plant's, at SCHED_RR priority N (rt_sched.py):
 on a box shared by many vessels its lateness then stays well under a millisecond under load.
 --host-many K runs K followers per autopilot process (autopilot/host_many.py), each still its own
-vehicle, zenoh participant and MCAP, sharing one interpreter (a sixth of the memory a vessel).
+vehicle, zenoh participant and MCAP, sharing one interpreter (a sixth of the memory a vessel); in
+real time one thread runs their ticks in deadline order, staggered over the period
+(autopilot/tick_scheduler.py; --host-loop threads: a loop thread each instead).
 
 N other than the scenario's own follower count generates a V: follower i at 6 (i // 2 + 1) m,
 +-135 deg from the leader's heading (starboard for even i), starting 3 m behind its slot.
@@ -250,6 +252,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--host-many", type=positive_int, default=1, metavar="K",
                     help="K followers per autopilot process (default 1: one process per vessel); each is still "
                          "its own MAVLink vehicle, zenoh participant and MCAP (autopilot/host_many.py)")
+    ap.add_argument("--host-loop", choices=("shared", "threads"), default="shared",
+                    help="with --host-many in real time: a process's vessels' ticks from one thread in deadline "
+                         "order (shared, the default: autopilot/tick_scheduler.py) or a loop thread each (threads)")
     ap.add_argument("--rt-priority", type=int, choices=range(0, 100), default=0, metavar="N",
                     help="real time: every vessel's loop thread and the plant's at SCHED_RR priority N (1..99; needs CAP_SYS_NICE "
                          "or LimitRTPRIO, else each vessel warns and runs at normal priority; 0: off, the default)")
@@ -293,7 +298,7 @@ def write_configs(a, log_dir: Path, scn, pacing: str, ports: InstancePorts, para
     return ids
 
 
-def autopilot_processes(log_dir: Path, leader_id: int, ids: list[int], host_many: int):
+def autopilot_processes(log_dir: Path, leader_id: int, ids: list[int], host_many: int, host_loop: str = "shared"):
     """(name, argv, log, vessels) of each autopilot process: the leader's relay alone, then the
     followers one per process, or --host-many K of them per process (autopilot/host_many.py)."""
     out = [(f"autopilot {leader_id}", [_cmd("usv-autopilot"), "--config", str(log_dir / f"vessel-{leader_id}.toml")],
@@ -305,7 +310,8 @@ def autopilot_processes(log_dir: Path, leader_id: int, ids: list[int], host_many
             out.append((f"autopilot {group[0]}", [_cmd("usv-autopilot"), "--config", files[0]],
                         log_dir / f"autopilot-{group[0]}.log", 1))
         else:
-            out.append((f"autopilots {group[0]}-{group[-1]}", [_cmd("usv-autopilot"), "--host-many", *files],
+            out.append((f"autopilots {group[0]}-{group[-1]}", [_cmd("usv-autopilot"), "--host-many", *files,
+                                                                   "--host-loop", host_loop],
                         log_dir / f"autopilots-{group[0]}-{group[-1]}.log", len(group)))
     return out
 
@@ -332,7 +338,7 @@ def run_swarm(a, sw: Swarm, log_dir: Path, scn, ids: list[int], pacing: str, sto
                          log_dir / f"link-proxy-{vid}.log")
             sw.wait_ready(name, p, log_dir / f"link-proxy-{vid}.log")
         started = [(name, sw.start(name, argv, lg), lg, n) for name, argv, lg, n in autopilot_processes(
-            log_dir, scn.leader_id, ids, a.host_many)]
+            log_dir, scn.leader_id, ids, a.host_many, a.host_loop)]
         for name, p, lg, n in started:  # all started at once: the plant waits for every one (--wait-relays)
             sw.wait_ready(name, p, lg, count=n)
         sw.wait_ready("plant", plant, log_dir / "plant.log")

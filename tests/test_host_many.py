@@ -63,13 +63,45 @@ def test_each_hosted_vessel_is_its_own_mavlink_vehicle(tmp_path):
             msg = m.recv_match(type="HEARTBEAT", blocking=True, timeout=1)
             if msg is not None:
                 seen[msg.get_srcSystem()] = seen.get(msg.get_srcSystem(), 0) + 1
-        m.close()
         assert {s for s, n in seen.items() if n >= 2} == set(range(1, N + 2)), seen
+        # and each hosted vessel reads its own GCS endpoint (in real time the loop thread reads it)
+        for sid in range(2, N + 2):  # to every vessel heard, as a ground station does; each answers its own
+            m.mav.param_request_read_send(sid, 1, b"FORM_DIST_M", -1)
+        answered = set()
+        end = time.monotonic() + 10
+        while time.monotonic() < end and len(answered) < N:
+            msg = m.recv_match(type="PARAM_VALUE", blocking=True, timeout=1)
+            if msg is not None and msg.param_id == "FORM_DIST_M":
+                answered.add(msg.get_srcSystem())
+        m.close()
+        assert answered == set(range(2, N + 2)), answered
     finally:
         out, err = sw.communicate(timeout=120)
     assert sw.returncode == 0, err[-6000:]
     pids = json.loads((log / "pids.json").read_text())
     assert f"autopilots 2-{N + 1}" in pids
+    # one thread serves the hosted loops (tick_scheduler.py): vessel i's deadlines are the first
+    # one's + i T / N, to the microsecond, at every tick both served
+    period_ns = 20_000_000
+    deadlines = [_deadlines(log / f"autopilot-{v}.mcap") for v in range(2, N + 2)]
+    for i, d in enumerate(deadlines):
+        common = sorted(d.keys() & deadlines[0].keys())
+        assert len(common) > 20 * 50 * 0.8, f"vessel {i + 2}: {len(common)} ticks in common"
+        offsets = {d[k] - deadlines[0][k] for k in common}
+        assert max(abs(o - i * period_ns // N) for o in offsets) < 1_000, (i, sorted(offsets)[:5])
+
+
+def _deadlines(path) -> dict[int, int]:
+    """tick index -> deadline (ns) of each loop tick a vessel recorded."""
+    from autopilot.msgs import ControllerStatus
+    from gcs_tools.mcap_files import McapLog
+
+    out = {}
+    for _, topic, m in McapLog(path).messages():
+        if topic.endswith("/status"):
+            st = ControllerStatus.FromString(m.data)
+            out[st.tick] = st.deadline_ns
+    return out
 
 
 @pytest.mark.parametrize("extra, message", [

@@ -60,7 +60,7 @@ def _flood(ports: list[int], rate_per_vessel: float, stop, pool: list[bytes], se
 
 
 def run_level(rate: float, followers: int, seconds: float, instance: int, pool: list[bytes], signed: bool,
-              rt_priority: int = 0, host_many: int = 1) -> dict:
+              rt_priority: int = 0, host_many: int = 1, host_loop: str = "shared") -> dict:
     with tempfile.TemporaryDirectory() as d:
         log = Path(d) / "run"
         key = Path(d) / "swarm.key"
@@ -68,7 +68,7 @@ def run_level(rate: float, followers: int, seconds: float, instance: int, pool: 
         sw = subprocess.Popen([str(ROOT / "deploy" / "sitl" / "swarm.sh"), "-n", str(followers), "-I", str(instance),
                                "--duration", str(seconds), "--log-dir", str(log),
                                *(["--signing-key", str(key)] if signed else []), "--rt-priority", str(rt_priority),
-                               "--host-many", str(host_many)],
+                               "--host-many", str(host_many), "--host-loop", host_loop],
                               stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True, start_new_session=True)
         while not sw.stdout.readline().startswith("ready"):
@@ -122,7 +122,7 @@ def run_level(rate: float, followers: int, seconds: float, instance: int, pool: 
             "plant_cpu_share": share.get("plant", float("nan")),
             "sender_cpu_share": sum(v for n, v in share.items() if n.startswith("sender ")),
             "total_cpu_share": sum(share.values()), "follower_counters": counters, "plant_overruns": plant_overruns,
-            "follower_rss_mb": _per_vessel(rss), "host_many": host_many}
+            "follower_rss_mb": _per_vessel(rss), "host_many": host_many, "host_loop": host_loop}
 
 
 def _cpu_s(pids: dict) -> dict:

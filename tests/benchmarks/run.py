@@ -19,8 +19,10 @@ each baseline) and writes the same as JSON. Benchmarks (``--only``; all by defau
   realtime    real-time loop lateness at 50 Hz | a bare sleep loop's lateness (not in --quick)
   scale20     20 real-time followers (usv-swarm) for 60 s: each follower's loop lateness p99, overruns,
               plant overruns, RSS per vessel; one process per vessel at normal scheduling and at
-              SCHED_RR 20, and --host-many 10 at SCHED_RR 20 (not in --quick)
-  scale50     50 followers, one process per vessel and --host-many 25, both at SCHED_RR 20 (not in --quick)
+              SCHED_RR 20, and --host-many 10 at SCHED_RR 20 with a loop thread per vessel and with
+              the ticks from one thread (tick_scheduler.py) (not in --quick)
+  scale50     50 followers, one process per vessel and --host-many 25 (threads, one thread), all at
+              SCHED_RR 20 (not in --quick)
   ingress     CPU per fuzzed MAVLink datagram through a follower's link, screened | the header screen
               alone, no screen (every datagram parsed), a bare recvfrom loop (bench_ingress.py)
 
@@ -208,18 +210,20 @@ def bench_realtime(a) -> list[Figure]:
 
 def _scale(a, followers: int, p99_target_ms: float, configs) -> list[Figure]:
     """N real-time followers at 50 Hz (usv-swarm) for 60 s, no flood, for each (loop priority,
-    vessels per process) in ``configs``: one process per vessel at normal scheduling or with the
-    loop threads at SCHED_RR 20 (rt_sched.py), or --host-many K, in the same run."""
+    vessels per process[, host loop]) in ``configs``: one process per vessel at normal scheduling
+    or with the loop threads at SCHED_RR 20 (rt_sched.py), or --host-many K with their ticks from
+    one thread (tick_scheduler.py) or a loop thread each (--host-loop threads), in the same run."""
     from bench_flood import run_level
 
     seconds = 20.0 if a.quick else 60.0
     out = []
-    for i, (prio, k) in enumerate(configs):
+    for i, (prio, k, *how) in enumerate(configs):
+        host_loop = how[0] if how else "shared"
         what = (f"{'SCHED_RR 20' if prio else 'normal scheduling'}, "
-                + ("one process per vessel" if k == 1 else f"--host-many {k}"))
+                + ("one process per vessel" if k == 1 else f"--host-many {k}, {host_loop} loop"))
         target = f"0 overruns, p99 <= {p99_target_ms:g} ms"
         try:
-            r = run_level(0.0, followers, seconds, 60 + i, [], False, prio, k)
+            r = run_level(0.0, followers, seconds, 60 + i, [], False, prio, k, host_loop)
         except RuntimeError as exc:  # e.g. 50 processes do not start on 2 cores
             out.append(figure(f"{followers} real-time followers ({what}): {exc}", "ms", [math.inf], [], target, False))
             continue
@@ -236,8 +240,8 @@ BENCHES = {
     "controller": bench_controller, "loop": bench_loop, "plant": bench_plant, "publish": bench_publish,
     "sea": bench_sea, "ingress": bench_ingress,
     "lockstep": lambda a: _lockstep(a, 2, 40.0), "lockstep20": lambda a: _lockstep(a, 20, 10.0),
-    "realtime": bench_realtime, "scale20": lambda a: _scale(a, 20, 1.0, ((0, 1), (20, 1), (20, 10))),
-    "scale50": lambda a: _scale(a, 50, 2.0, ((20, 1), (20, 25))),
+    "realtime": bench_realtime, "scale20": lambda a: _scale(a, 20, 1.0, ((0, 1), (20, 1), (20, 10, "threads"), (20, 10))),
+    "scale50": lambda a: _scale(a, 50, 2.0, ((20, 1), (20, 25, "threads"), (20, 25))),
 }
 NOT_QUICK = ("lockstep20", "realtime", "scale20", "scale50")
 
