@@ -62,8 +62,9 @@ class HostedInput:
     next deadline (instead of a reader thread per endpoint: ten vessels' readers woken at once by
     the leader's 10 Hz streams queued for the GIL ahead of the loop, a lateness of 5-15 ms every
     100-120 ms). Ticks come first: ``wait`` returns by its timeout, and stops reading endpoints
-    once it is reached (one endpoint's drain, at most DRAIN_FRAMES frames, can overrun it); the
-    last part of a millisecond is slept, not polled (poll's timeout is in whole milliseconds).
+    once it is reached, but reads one at least (at most DRAIN_FRAMES frames), so input is read
+    even when the ticks leave no time to wait (the scheduler waits 0 after every tick); the last
+    part of a millisecond is slept, not polled (poll's timeout is in whole milliseconds).
     TCP endpoints keep their reader threads (one ground station at a time, rarely busy)."""
 
     def __init__(self, links, clock: Callable[[], float] = time.monotonic) -> None:
@@ -75,16 +76,15 @@ class HostedInput:
         self._turn = 0  # which endpoint is read first: rotates, so a flooded one cannot starve the rest
 
     def wait(self, timeout_s: float) -> None:
-        horizon = self.clock() + timeout_s
-        ms = int(timeout_s * 1e3)
-        if ms <= 0:
-            time.sleep(max(timeout_s, 0.0))
-            return
+        horizon = self.clock() + max(timeout_s, 0.0)
+        ms = int(timeout_s * 1e3) if timeout_s > 0.0 else 0
         ready = [fd for fd, _ in self._poll.poll(ms)]
         if not ready:
+            if ms == 0 and timeout_s > 0.0:
+                time.sleep(timeout_s)
             return
         self._turn = (self._turn + 1) % len(ready)
-        for fd in ready[self._turn:] + ready[:self._turn]:
+        for fd in ready[self._turn:] + ready[:self._turn]:  # one endpoint at least, even when due now
             link, conn = self.ends[fd]
             link.drain(conn)
             if self.clock() >= horizon:
@@ -93,12 +93,15 @@ class HostedInput:
 
 def serve_hosted(shared: list, asked: threading.Event) -> None:
     """The real-time vessels' ticks from the calling thread in deadline order (tick_scheduler.py),
-    their UDP MAVLink endpoints read between the ticks (HostedInput), until a stop is asked."""
+    each after its own states are pulled (zenoh_link.py ``pull_state``), their UDP MAVLink
+    endpoints read between the ticks (HostedInput), until a stop is asked."""
     me = threading.current_thread()
     names = [f"loop-{p.cfg.sysid}" for p in shared]
+    pulls = [p.zenoh.pull_state for p in shared]
 
-    def before(i: int) -> None:  # the tick's log lines name its vessel, as with a thread each
-        me.name = names[i]
+    def before(i: int) -> None:
+        me.name = names[i]  # the tick's log lines name its vessel, as with a thread each
+        pulls[i]()  # its own states since its last tick, read here rather than by a zenoh thread
 
     for p in shared:
         p.start(udp_readers=False)
@@ -111,14 +114,14 @@ def serve_hosted(shared: list, asked: threading.Event) -> None:
           lambda: asked.is_set() or any(p.stop.is_set() for p in shared), sleep=inputs.wait, before=before)
 
 
-def _build(cfgs: list[AutopilotConfig]):
+def _build(cfgs: list[AutopilotConfig], hosted: bool):
     """Every vessel's AutopilotProcess, or None (one line said why) with the ones built closed."""
     from autopilot.process import AutopilotProcess
 
     procs: list[AutopilotProcess] = []
     try:
         for cfg in cfgs:
-            procs.append(AutopilotProcess(cfg))
+            procs.append(AutopilotProcess(cfg, hosted=hosted))
     except OSError as exc:
         print(f"usv-autopilot: cannot start vessel {cfg.sysid} ({cfg.source}): {exc}", file=sys.stderr, flush=True)
         for p in procs:
@@ -131,7 +134,7 @@ def run_many(cfgs: list[AutopilotConfig], loop_threads: bool = False) -> int:
     """Every vessel of ``cfgs`` in this process. The real-time ones' ticks run from one thread in
     deadline order (tick_scheduler.py), unless ``loop_threads`` (a loop thread each, as lockstep
     vessels always have: each waits for its own plant states)."""
-    procs = _build(cfgs)
+    procs = _build(cfgs, hosted=not loop_threads)
     if procs is None:
         return 1
     asked = threading.Event()

@@ -6,7 +6,9 @@ boat's drivers): decoded, checked, the latest kept with its receive time.
 A payload that does not parse is counted in ``rejected``; one with the wrong schema version or
 vessel id, or a non-finite pose or velocity, is counted there and in the vehicle's
 ``rejected_input`` (SYS_STATUS). ``event`` is set on every accepted state (the lockstep pacer
-waits on it). Written from the zenoh thread, read by the loop.
+waits on it). Written from the zenoh thread, read by the loop; for vessels hosted together in
+real time (host_many.py) the loop thread pulls the samples itself just before each tick, so the
+receive time is when the tick took the state (at most one period after it arrived).
 """
 
 from __future__ import annotations

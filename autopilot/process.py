@@ -120,7 +120,7 @@ def announce(cfg: AutopilotConfig) -> None:
 
 
 class AutopilotProcess:
-    def __init__(self, cfg: AutopilotConfig) -> None:
+    def __init__(self, cfg: AutopilotConfig, hosted: bool = False) -> None:  # hosted: host_many.py runs its loop
         self.cfg = cfg
         self.lockstep = cfg.pacing is Pacing.LOCKSTEP
         self.stop = threading.Event()
@@ -146,7 +146,7 @@ class AutopilotProcess:
                                self._clock, self._now)
         self.rec.on_fail = self.ready.recording_failed
         self.zenoh = ZenohLink(cfg.sysid, cfg.zenoh_endpoint, self.role.liveliness, self.own_input.on_sample,
-                               on_plant=self.ready.plant_alive, namespace=cfg.zenoh_namespace)
+                               self.ready.plant_alive, cfg.zenoh_namespace, pull_state=hosted and not self.lockstep)
         self.viewer.publish = self.zenoh.publish_viz
         self.tick_log = TickLog(cfg.sysid, self.rec, self.store, self.viewer)
         self.seq, self.epoch = 0, new_epoch()  # commands: order within this start's epoch

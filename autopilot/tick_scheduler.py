@@ -12,7 +12,9 @@ lateness 9.8-11.8 ms on 2 cores, README "Real-time scale"). Here one thread runs
   about 0.2 ms share a 20 ms period without waiting for one another;
 - the thread sleeps (``time.sleep``, in chunks of at most ``poll_s`` so a stop is seen) until the
   earliest deadline, runs that vessel's tick and moves on: no GIL hand-off between the loops, and
-  their ticks run one after the other on the same core, with its caches warm.
+  their ticks run one after the other on the same core, with its caches warm;
+- after every tick it sleeps 0: an injected sleep that reads the vessels' input while it waits
+  (host_many.HostedInput) gets a turn even when the ticks are behind and leave no time to wait.
 
 Pure scheduling: the clock, the sleep and the ticks are injected (tests drive them with a fake
 clock). A tick's lateness is the time from its deadline to its start, as ``RealtimePacer``'s.
@@ -52,4 +54,5 @@ def serve(timers: Sequence[FixedRateLoop], ticks: Sequence[Callable[[Tick], None
             if before is not None:
                 before(i)
             ticks[i](Tick(timing.tick, int(timing.deadline_s * 1e9), int(timing.lateness_s * 1e9)))
+            sleep(0.0)  # a turn for a sleep that reads input (host_many.HostedInput) when the ticks leave no time
         heapq.heapreplace(heap, (timers[i].next_deadline_s, i))

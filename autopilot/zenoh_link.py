@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import functools
 import json
+import logging
 
 from autopilot.console_script import PortBusy, UserMistake
 
@@ -82,6 +83,18 @@ def open_session(listen: list[str], connect: list[str] | None = None, namespace:
         raise
 
 
+def close_session(session) -> None:
+    """Close a zenoh session while shutting down: a close that times out (50 vessels' sessions
+    closing at once on 2 cores: zenoh's own close timeout) is a warning, not a failed exit; the
+    caller has closed its MCAP before."""
+    import zenoh
+
+    try:
+        session.close()
+    except zenoh.ZError as exc:
+        logging.getLogger("usv").warning("zenoh session close: %s", exc)
+
+
 def undeclare_all(objs) -> None:
     """Undeclare subscribers, publishers and tokens while shutting down: a failure changes nothing."""
     for obj in objs:
@@ -91,11 +104,15 @@ def undeclare_all(objs) -> None:
             pass
 
 
+STATE_RING = 64  # own-state samples kept between two pulls (pull_state): 64 periods of a 50 Hz plant
+
+
 class ZenohLink:
     """One vessel's zenoh endpoint (DESIGN.md, Contracts):
 
-    Reads:  usv/<id>/state    own VesselState samples -> ``on_state(sample)`` (zenoh thread; the
-                              reader checks the typed envelope, ``payload_encoding``)
+    Reads:  usv/<id>/state    own VesselState samples -> ``on_state(sample)`` (zenoh thread, or
+                              the caller's at ``pull_state()``; the reader checks the typed
+                              envelope, ``payload_encoding``)
     Writes: usv/<id>/cmd      ActuatorCommand payloads (``publish_cmd``)
             usv/<id>/status   ControllerStatus payloads (``publish_status``)
             liveliness usv/<id>/alive/<liveliness>  ("autopilot": the lockstep plant waits for it)
@@ -107,12 +124,14 @@ class ZenohLink:
     """
 
     def __init__(self, sysid: int, endpoint: str, liveliness: str, on_state, on_plant=None,
-                 namespace: str | None = None) -> None:
+                 namespace: str | None = None, pull_state: bool = False) -> None:
         import zenoh
 
         self.session = open_session(["tcp/127.0.0.1:0"], [endpoint], namespace)
+        self._on_state = on_state  # pull_state: the samples wait in a ring until pull_state() hands them over
         self._state_sub = self.session.declare_subscriber(
-            f"usv/{sysid}/state", on_state)
+            f"usv/{sysid}/state", zenoh.handlers.RingChannel(STATE_RING) if pull_state else on_state)
+        self.pull_state = self._pull if pull_state else None
         self._plant_subs = []
         if on_plant is not None:
             alive = zenoh.SampleKind.PUT
@@ -126,6 +145,14 @@ class ZenohLink:
                                                           encoding=payload_encoding("ControllerStatus"))
         self._token = self.session.liveliness().declare_token(f"usv/{sysid}/alive/{liveliness}")
         self._viz_pubs: dict[str, object] = {}
+
+    def _pull(self) -> None:
+        """The own-state samples waiting since the last pull, oldest first, to ``on_state`` in
+        this thread (host_many.py's loop thread, before the vessel's tick: no zenoh thread then
+        takes the GIL from the loops). More than STATE_RING between two pulls (a flood of the
+        key): the oldest are dropped unread."""
+        while (sample := self._state_sub.try_recv()) is not None:
+            self._on_state(sample)
 
     def publish_cmd(self, payload: bytes) -> None:
         self._cmd_pub.put(payload)
@@ -143,4 +170,4 @@ class ZenohLink:
 
     def close(self) -> None:
         undeclare_all((self._state_sub, *self._plant_subs, self._token))
-        self.session.close()
+        close_session(self.session)

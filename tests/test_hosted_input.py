@@ -70,7 +70,7 @@ def test_a_flood_holds_the_waiter_one_drain_at_most_and_starves_no_endpoint():
     tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
         inputs = HostedInput(links)
-        for k in range(400):  # the leader's frames, far more than one drain reads
+        for k in range(100):  # the leader's frames, far more than one drain reads (and fit the socket's buffer)
             tx.sendto(_frame(_gpi(k), 1), ("127.0.0.1", ports[0]))
         tx.sendto(_frame(_gpi(999), 1), ("127.0.0.1", ports[1]))
         time.sleep(0.2)  # all queued in the kernel
@@ -81,11 +81,16 @@ def test_a_flood_holds_the_waiter_one_drain_at_most_and_starves_no_endpoint():
             calls += 1
             assert len(got[0]) - before <= DRAIN_FRAMES, "one drain a call per endpoint, bounded"
         assert got[1] and calls <= 2, f"the quiet endpoint read within two waits, not after the flood ({calls})"
+        before = len(got[0])
+        inputs.wait(0.0)  # a deadline now: one endpoint read all the same (ticks behind must not starve input)
+        assert 0 < len(got[0]) - before <= DRAIN_FRAMES
+        for _ in range(100):
+            inputs.wait(0.0)
         t0 = time.monotonic()
-        inputs.wait(0.0)  # a deadline now: nothing is read
-        inputs.wait(0.0005)  # under a millisecond: slept, not polled
-        assert time.monotonic() - t0 < 0.05 and len(got[0]) < 400
+        inputs.wait(0.0005)  # nothing waiting, under a millisecond: slept, not polled for a whole one
+        assert time.monotonic() - t0 < 0.05 and [m.time_boot_ms for m, _ in got[0]] == list(range(100))
     finally:
         tx.close()
         for link in links:
             link.close()
+

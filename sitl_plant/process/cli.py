@@ -49,7 +49,7 @@ from autopilot.console_script import Parser, add_version_flag, non_negative_int,
 from autopilot.msgs import SCHEMA_VERSION, Pacing, PlantTick, SimClock
 from autopilot.rt_sched import raise_loop_priority
 from autopilot.viz import MAV_SEVERITY_WARNING, VesselViz, fill_log
-from autopilot.zenoh_link import payload_encoding, undeclare_all
+from autopilot.zenoh_link import close_session, payload_encoding, undeclare_all
 from foxglove_schemas_protobuf.Log_pb2 import Log
 
 from .core import PlantCore, PlantSettings
@@ -216,7 +216,7 @@ class PlantProcess:
         self.participants.close()
         _say_stopped(self.session, self.core.kinematic_ids + self.core.ids)
         undeclare_all([self.cmd_sub, *self.tokens])
-        self.session.close()
+        close_session(self.session)
         log.info("stopped at tick %d (t = %.2f s): stale events %d, lockstep timeouts %d, overruns %d, "
                  "new command epochs %d, rejected %s", core.tick, core.t_s, core.stale_events, self.lockstep_timeouts,
                  self.overruns, core.new_epochs, dict(core.rejected) or "none")
