@@ -9,15 +9,21 @@ tick run hot here: tests/benchmarks/bench_loop_tick.py).
 
 The loops: in real time one thread (``loop-<sysid>`` of the vessel whose tick it runs, for the
 log; ``[loop] rt_priority`` applies to it) serves every vessel's deadlines in order, staggered
-over the period (tick_scheduler.py): their ticks never queue for the GIL behind one another.
-``--host-loop threads`` gives each vessel its own loop thread instead (as before; measured
-against it in tests/benchmarks/run.py --only scale20). Lockstep vessels always have a loop
-thread each: each waits for its own plant states.
+over the period (tick_scheduler.py), pulls each vessel's own states just before its tick
+(zenoh_link.py ``pull_state``) and reads their UDP MAVLink endpoints while it waits
+(``HostedInput``). With a loop thread, a zenoh callback and UDP readers per vessel, the leader's
+10 Hz streams and the plant's 50 Hz states woke ten threads at once, which queued for the GIL
+ahead of the loops (py-spy --gil: readers 35 % of the GIL's time, callbacks 18 %, loops 45 %).
+``--host-loop threads`` keeps that way (measured against it: tests/benchmarks/run.py --only
+scale20). Lockstep vessels always have a loop thread each: each waits for its own plant states.
+TCP endpoints keep their reader threads (one ground station at a time, rarely busy).
 
 Why: on 2 cores 50 vessels one process each need 4 GB and more CPU than there is
 (tests/benchmarks/run.py --only scale20,scale50: README "Real-time scale"); hosted 25 to a
-process they take 15 MB each. For SITL swarms
-only: on a boat one vessel, one process.
+process they take 15 MB each. For SITL swarms only: on a boat one vessel, one process.
+With more vessels than the cores can tick (50 here), a loop thread at SCHED_RR that is always
+behind never sleeps, and zenoh's normal-priority threads then deliver the states seconds late:
+use ``rt_priority`` only where there is CPU to spare.
 
 Fails together: a bad file is exit 2 naming it (nothing started); a vessel that cannot start
 stops the ones already built (exit 1); a loop that ends without a stop being asked stops the
@@ -32,8 +38,8 @@ import signal
 import sys
 import threading
 import time
-from typing import Callable
 from collections import Counter
+from typing import Callable
 
 from autopilot.config import AutopilotConfig
 from autopilot.rt_sched import raise_loop_priority
@@ -60,12 +66,10 @@ def check_unique(cfgs: list[AutopilotConfig]) -> list[str]:
 class HostedInput:
     """The hosted vessels' UDP MAVLink endpoints, read by the loop thread while it waits for the
     next deadline (instead of a reader thread per endpoint: ten vessels' readers woken at once by
-    the leader's 10 Hz streams queued for the GIL ahead of the loop, a lateness of 5-15 ms every
-    100-120 ms). Ticks come first: ``wait`` returns by its timeout, and stops reading endpoints
+    the leader's 10 Hz streams stalled the loop 5-15 ms every 100-120 ms). Ticks come first: ``wait`` returns by its timeout, and stops reading endpoints
     once it is reached, but reads one at least (at most DRAIN_FRAMES frames), so input is read
     even when the ticks leave no time to wait (the scheduler waits 0 after every tick); the last
-    part of a millisecond is slept, not polled (poll's timeout is in whole milliseconds).
-    TCP endpoints keep their reader threads (one ground station at a time, rarely busy)."""
+    part of a millisecond is slept, not polled (poll's timeout is in whole milliseconds)."""
 
     def __init__(self, links, clock: Callable[[], float] = time.monotonic) -> None:
         self.clock = clock

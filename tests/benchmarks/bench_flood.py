@@ -114,6 +114,8 @@ def run_level(rate: float, followers: int, seconds: float, instance: int, pool: 
     rows = [line.split() for line in out.splitlines() if line.strip()[:1].isdigit()]
     converged = sum(r[-1] == "yes" for r in rows)
     p99 = [v["lateness_p99_ms"] for v in m["loop"].values()]
+    if not p99:  # e.g. 50 processes on 2 cores: none logged a tick with its state
+        raise RuntimeError(f"{followers} followers: no follower logged a tick (swarm exit {sw.returncode})")
     return {"flood_per_vessel_hz": rate, "achieved_per_vessel_hz": sent[0] / wall / followers if rate else 0.0,
             "followers": followers, "converged": converged, "lateness_p99_ms_median": float(np.median(p99)),
             "lateness_p99_ms_worst": float(np.max(p99)), "lateness_p99_ms": p99,

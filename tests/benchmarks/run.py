@@ -230,7 +230,8 @@ def _scale(a, followers: int, p99_target_ms: float, configs) -> list[Figure]:
         ok = r["overruns"] == 0 and max(r["lateness_p99_ms"]) <= p99_target_ms
         out.append(figure(f"{followers} real-time followers, loop lateness p99 per follower ({what}; "
                           f"{r['overruns']} overruns, plant overruns {r['plant_overruns']}, "
-                          f"{r['total_cpu_share']:.2f} cores)", "ms", r["lateness_p99_ms"], [], target, ok))
+                          f"{r['total_cpu_share']:.2f} cores, {r['converged']}/{followers} converged)", "ms",
+                          r["lateness_p99_ms"], [], target, ok))
         out.append(figure(f"{followers} real-time followers, autopilot RSS per vessel ({what})", "MB",
                           r["follower_rss_mb"], [], "<= 60 MB", max(r["follower_rss_mb"]) <= 60.0))
     return out
