@@ -10,18 +10,7 @@ import pytest
 
 from autopilot.loop import FixedRateLoop
 from autopilot.tick_scheduler import serve
-
-
-class FakeClock:
-    def __init__(self):
-        self.t = 1000.0
-
-    def __call__(self):
-        return self.t
-
-    def sleep(self, dt):
-        assert dt >= 0
-        self.t += dt
+from test_autopilot_pieces import FakeClock  # t = 100 s, sleep advances it
 
 
 def _run(n, rate_hz, work_s, ticks_each, clock=None):
@@ -119,9 +108,9 @@ def test_take_due_reports_dropped_deadlines_with_the_next_tick():
     assert loop.take_due(c.t).tick == 0
     c.t += 0.35  # overran deadlines 1, 2, 3
     assert loop.take_due(c.t) is None and loop.overruns == 1, "the next deadline still ahead: nothing due"
-    assert loop.next_deadline_s == pytest.approx(1000.4)
+    assert loop.next_deadline_s == pytest.approx(100.4)
     assert loop.take_due(c.t) is None and loop.overruns == 1, "asking again drops nothing more"
-    c.t = 1000.4
+    c.t = 100.4
     t = loop.take_due(c.t)
     assert (t.tick, t.skipped, loop.skipped_total) == (4, 3, 3)
 
