@@ -115,7 +115,7 @@ def serve_hosted(shared: list, asked: threading.Event) -> None:
     for p in shared:
         p.counters.update(refused)
     serve([p.pacer.timer for p in shared], [p._tick for p in shared],
-          lambda: asked.is_set() or any(p.stop.is_set() for p in shared), sleep=inputs.wait, before=before)
+          asked.is_set, sleep=inputs.wait, before=before)  # a hosted vessel's stop is only ever asked
 
 
 def _build(cfgs: list[AutopilotConfig], hosted: bool):

@@ -169,7 +169,7 @@ class MavlinkLink:
         if not udp_readers:
             for g in self.guards:
                 g.wait_s = 0.0
-        self._readers = [threading.Thread(target=self._reader, args=(c, on_message), daemon=True,
+        self._readers = [threading.Thread(target=self._reader, args=(c,), daemon=True,
                                           name=f"mavlink-rx-{self.sysid}") for c in conns]
         for r in self._readers:
             r.start()
@@ -190,7 +190,7 @@ class MavlinkLink:
                 continue
             if msg is None:
                 return
-            self._handle(msg, self._on_message)
+            self._handle(msg)
 
     def set_screen_rule(self, rule: ScreenRule) -> None:
         """What the vessel reads, from whom: in Python at once, in the kernel on every UDP socket."""
@@ -202,7 +202,7 @@ class MavlinkLink:
         for c in self._udp:
             attach(c.port, rule)  # False where the kernel has no socket filters: the Python screen then does it all
 
-    def _reader(self, conn, on_message) -> None:
+    def _reader(self, conn) -> None:
         while not self._stop.is_set():
             try:
                 msg = conn.recv_match(blocking=True, timeout=0.2)
@@ -211,16 +211,16 @@ class MavlinkLink:
                 log.debug("mavlink read error: %s", exc)
                 continue
             if msg is not None:
-                self._handle(msg, on_message)
+                self._handle(msg)
 
-    def _handle(self, msg, on_message) -> None:
+    def _handle(self, msg) -> None:
         if msg.get_type() == "BAD_DATA":
             self.counters["rejected_input"] += 1
             return
         if msg.get_srcSystem() == self.sysid:
             return
         try:
-            on_message(msg)
+            self._on_message(msg)
         except Exception:  # noqa: BLE001 - a handler's bug must not take the link down with it
             self.counters["handler_errors"] += 1
             if self.counters["handler_errors"] == 1:  # the first with its traceback, then counted only
