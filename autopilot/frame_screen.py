@@ -3,17 +3,16 @@
 pymavlink's parser costs ≈ 80 µs per frame (pure Python: header, CRC, payload unpack, a message
 object), so a vessel flooded with fuzzed frames spent most of its time parsing frames nothing on
 board reads. ``FrameScreen.admit(datagram)`` walks a datagram's frames by their headers alone
-(a few µs) and passes it to the parser only when it is a sequence of whole MAVLink 1 / 2 frames
-of which at least one is wanted (``ScreenRule.wants(msgid, sysid, signed)``: a message some part
-of this vessel acts on, from a sender it acts on it from, signed if it must be) with a good CRC.
-Dropped, by reason:
+(a few µs) and, when it is a sequence of whole MAVLink 1 / 2 frames, passes the parser only the
+wanted ones (``ScreenRule.wants(msgid, sysid, signed)``: a message some part of this vessel acts
+on, from a sender it acts on it from, signed if it must be) with a good CRC. Dropped, by reason:
 
   malformed   not whole frames: noise, a truncated frame, trailing bytes, a MAVLink 2
               incompatibility flag other than "signed" (the spec: such a frame must be dropped)
               -> ``rejected_input`` (as pymavlink's BAD_DATA was) and ``screened_malformed``
-  unwanted    whole frames, but none wanted: a message id no part of the vessel reads, the
-              vessel's own sysid echoed back, leader telemetry from a vessel that is not the
-              leader -> ``ignored_frames`` (not an error: a GCS sends what it likes)
+  unwanted    a message id no part of the vessel reads, the vessel's own sysid echoed back,
+              leader telemetry from a vessel that is not the leader -> ``ignored_frames``, one
+              per frame (not an error: a GCS sends what it likes)
   bad CRC     a wanted frame whose CRC fails (a bit flipped on the way, or forged) ->
               ``rejected_input`` and ``screened_bad_crc`` (≈ 2 µs here, ≈ 50 µs in the parser)
   unsigned    signing on, a frame without a signature of an id read only signed (commands,
@@ -108,22 +107,28 @@ class FrameScreen:
         self.rule = rule  # replaced whole when the leader changes (FOLL_SYSID)
         self.counters = counters
 
-    def admit(self, data: bytes) -> bool:
+    def admit(self, data: bytes) -> bytes | None:
+        """The datagram's wanted frames with a good CRC, in order (``data`` itself when that is
+        every frame), or None: nothing to parse. A sender that bundles a tick's frames in one
+        datagram (mavlink_link.py ``hold``) then costs the parser only the frames this vessel
+        reads; each frame left out is counted once, by its reason."""
         frames = _walk(data)
         if frames is None:
             self.counters["rejected_input"] += 1
             self.counters["screened_malformed"] += 1
-            return False
-        rule = self.rule
+            return None
+        rule, kept = self.rule, []
         for msgid, sysid, signed, start, crc_at in frames:
             if rule.wants(msgid, sysid, signed):
                 if crc_ok(data, msgid, start, crc_at):
-                    return True
-                self.counters["rejected_input"] += 1  # as the parser's BAD_DATA
-                self.counters["screened_bad_crc"] += 1
-                return False
-        if any(rule.reads(m, s) for m, s, _, _, _ in frames):
-            self.counters["unsigned_refused"] += 1  # read only signed (the parser would refuse it too)
-        else:
-            self.counters["ignored_frames"] += 1
-        return False
+                    kept.append((start, crc_at + CRC_LEN + (SIGNATURE_LEN if signed else 0)))
+                else:
+                    self.counters["rejected_input"] += 1  # as the parser's BAD_DATA
+                    self.counters["screened_bad_crc"] += 1
+            elif rule.reads(msgid, sysid):
+                self.counters["unsigned_refused"] += 1  # read only signed (the parser would refuse it too)
+            else:
+                self.counters["ignored_frames"] += 1
+        if len(kept) == len(frames):
+            return data
+        return b"".join(data[a:b] for a, b in kept) or None

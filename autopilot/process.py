@@ -213,6 +213,7 @@ class AutopilotProcess:
         return 0
 
     def _tick(self, tick: Tick) -> None:
+        self.link.hold()  # the tick's frames go out together, one datagram per endpoint (mavlink_link.py)
         try:
             self._step(tick)
         except Exception:  # noqa: BLE001 - the loop never dies: count, log, zero the command
@@ -223,6 +224,8 @@ class AutopilotProcess:
                 self.zenoh.publish_cmd(stop_message(self.cfg.sysid, self.seq, epoch=self.epoch).SerializeToString())
             except Exception:  # noqa: BLE001
                 pass
+        finally:
+            self.link.release()
 
     def _step(self, tick: Tick) -> None:
         t0 = time.monotonic_ns()
@@ -265,6 +268,7 @@ class AutopilotProcess:
         self.vehicle.tick(now, telem)
         if self.lockstep and own_msg is not None:
             self.vehicle.system_time(own_msg.stamp_ns // 1_000_000)  # the watermark for vessels following this one
+            self.link.release()  # the tick's telemetry, the watermark last, is out
             if not self.role.commands:  # the relay: acknowledge the tick, its telemetry is out
                 self.zenoh.publish_cmd(command_message(self.cfg.sysid, stamp, self.seq, state_tick, 0.0, 0.0,
                                                        CommandMode.COMMAND_MODE_MANUAL, epoch=self.epoch,

@@ -100,8 +100,10 @@ class UdpinGuard:
             if not self._admit(addr):
                 self.counters["rate_limited"] += 1
                 continue
-            if self.screen is not None and not self.screen.admit(data):
-                continue
+            if self.screen is not None:
+                data = self.screen.admit(data)  # the frames worth parsing, or None
+                if data is None:
+                    continue
             self._src = addr
             return data
 
@@ -120,13 +122,17 @@ class UdpinGuard:
         return True
 
     def recv_msg(self):
-        """pymavlink's mavudp.recv_msg, with the source credited once a frame decodes."""
+        """pymavlink's mavudp.recv_msg, with the source credited once a frame decodes. A bundle's
+        frames after the first wait in the parser's buffer: they are parsed before the next
+        datagram is waited for (a lockstep watermark, last in its bundle, would wait WAIT_S)."""
         c = self.conn
         c.pre_message()
-        s = self.recv()
-        if len(s) > 0 and c.first_byte:
-            c.auto_mavlink_version(s)
-        m = c.mav.parse_char(s)
+        m = c.mav.parse_char(b"") if c.mav.buf_len() > 0 else None
+        if m is None:
+            s = self.recv()
+            if len(s) > 0 and c.first_byte:
+                c.auto_mavlink_version(s)
+            m = c.mav.parse_char(s)
         if m is not None:
             c.post_message(m)
             if self._src is not None and _checked(m):
@@ -161,7 +167,10 @@ def screen_udp(conn, screen: FrameScreen) -> None:
     def recv(n=None):
         for _ in range(READS_PER_CALL):
             data = inner(n)
-            if not data or screen.admit(data):
+            if not data:
+                return data
+            data = screen.admit(data)  # the frames worth parsing, or None
+            if data is not None:
                 return data
         return ""
 

@@ -63,12 +63,12 @@ def test_the_rule_keeps_what_the_vessel_reads_from_whom_it_reads_it():
     assert not s.admit(_frame(_gpi(), 3))  # another vessel's position: nobody here reads it
     assert not s.admit(_frame(HEARTBEAT, 2))  # our own echo
     assert not s.admit(_frame(STATUSTEXT, 255))
-    assert s.admit(_frame(STATUSTEXT, 255) + _frame(HEARTBEAT, 255))  # a bundle holding a wanted frame
+    assert s.admit(_frame(STATUSTEXT, 255) + _frame(HEARTBEAT, 255)) == _frame(HEARTBEAT, 255)  # a bundle: its wanted frame
     assert not s.admit(b"\xfd\x01")
     flipped = bytearray(_frame(HEARTBEAT, 255))
     flipped[12] ^= 0x04  # a payload bit: the CRC no longer matches
     assert not s.admit(bytes(flipped))
-    assert c == Counter(ignored_frames=3, rejected_input=2, screened_malformed=1, screened_bad_crc=1)
+    assert c == Counter(ignored_frames=4, rejected_input=2, screened_malformed=1, screened_bad_crc=1)
     s.rule = ScreenRule(2, VEHICLE_MSG_IDS, LEADER_MSG_IDS, leader_sysid=3)  # FOLL_SYSID = 3
     assert s.admit(_frame(_gpi(), 3)) and not s.admit(_frame(_gpi(), 1))
 

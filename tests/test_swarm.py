@@ -159,11 +159,11 @@ def test_lockstep_swarm_is_deterministic(tmp_path):
 
 
 def _mavlink_sysids(sock, stop) -> set[int]:
-    """Source sysids of the MAVLink 2 frames arriving on sock (one frame per datagram) until stop."""
+    """Source sysids of the MAVLink 2 frames arriving on sock (a datagram: one vessel's frames) until stop."""
     seen = set()
     while not stop.is_set():
         try:
-            data = sock.recv(512)
+            data = sock.recv(65535)
         except OSError:
             continue
         if len(data) > 5 and data[0] == 0xFD:
