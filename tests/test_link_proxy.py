@@ -26,7 +26,11 @@ def test_spec_parsing_and_errors():
             parse_link_spec(bad)
 
 
-def test_proxy_decimates_drops_the_predicted_messages_and_delays_them():
+@pytest.mark.parametrize("bundled", [False, True], ids=["a-frame-a-datagram", "bundled"])
+def test_proxy_decimates_drops_the_predicted_messages_and_delays_them(bundled):
+    """Bundled: the leader sends each tick's position and heartbeat in one datagram, as a vessel's
+    loop does (mavlink_link.py hold); the proxy still decides each position alone and passes the
+    heartbeats at once, unthinned."""
     listen, to = free_port(), free_port()
     rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     rx.bind(("127.0.0.1", to))
@@ -52,8 +56,12 @@ def test_proxy_decimates_drops_the_predicted_messages_and_delays_them():
                         got.append((m.time_boot_ms // 20, time.monotonic() - t0))
                     elif m.get_type() == "HEARTBEAT":
                         hb += 1
-            tx.sendto(leader.global_position_int_encode(n * 20, 0, 0, 0, 0, 0, 0, 0, 0).pack(leader), ("127.0.0.1", listen))
-            tx.sendto(other.heartbeat_encode(0, 0, 0, 0, 0).pack(other), ("127.0.0.1", listen))
+            pos = leader.global_position_int_encode(n * 20, 0, 0, 0, 0, 0, 0, 0, 0).pack(leader)
+            if bundled:
+                tx.sendto(pos + leader.heartbeat_encode(0, 0, 0, 0, 0).pack(leader), ("127.0.0.1", listen))
+            else:
+                tx.sendto(pos, ("127.0.0.1", listen))
+                tx.sendto(other.heartbeat_encode(0, 0, 0, 0, 0).pack(other), ("127.0.0.1", listen))
         end = time.monotonic() + 0.5
         while time.monotonic() < end:
             try:

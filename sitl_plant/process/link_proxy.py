@@ -4,7 +4,8 @@ Sits between the leader's ``udpout`` and the follower's ``udpin``: every datagra
 ``--listen`` is parsed; the leader's GLOBAL_POSITION_INT (and the ATTITUDE sent with it) is
 decimated to ``rate_hz``, dropped by the Gilbert–Elliott chain of physics/radio.py (seeded: the
 same losses as the simulator's leader link for the same seed and follower index) and delivered
-``latency_ms`` late; everything else passes at once. Replies from the follower are dropped (the
+``latency_ms`` late; everything else passes at once (a bundle of frames is split: its position
+frames go their way, the rest at once). Replies from the follower are dropped (the
 leader does not listen). Real time only: a lockstep swarm's timing is the plant's, not the
 wall clock's, so ``usv-swarm --leader-link`` refuses ``--lockstep``.
 
@@ -86,15 +87,24 @@ class LinkProxy:
         return self._passing
 
     def handle(self, data: bytes, now: float) -> None:
+        """A datagram with none of the leader's position frames passes at once, untouched; from
+        one that has them (the leader bundles a tick's frames: mavlink_link.py ``hold``) the
+        position frames kept go ``latency_ms`` late and the others at once, as two datagrams."""
         msgs = self.parser.parse_buffer(data) or []
-        keep = True
-        for m in msgs:
-            if m.get_srcSystem() == self.leader and m.get_type() in POSITION:
-                keep = self._decide(m)
-        if keep:
-            delay = self.cfg.latency_s if any(m.get_type() in POSITION for m in msgs) else 0.0
-            self._n += 1
-            heapq.heappush(self._queue, (now + delay, self._n, data))
+        position = [m for m in msgs if m.get_srcSystem() == self.leader and m.get_type() in POSITION]
+        if not position:
+            self._push(now, data)
+            return
+        kept = [m for m in position if self._decide(m)]
+        rest = b"".join(bytes(m.get_msgbuf()) for m in msgs if not any(m is p for p in position))
+        if rest:
+            self._push(now, rest)
+        if kept:
+            self._push(now + self.cfg.latency_s, b"".join(bytes(m.get_msgbuf()) for m in kept))
+
+    def _push(self, due: float, data: bytes) -> None:
+        self._n += 1
+        heapq.heappush(self._queue, (due, self._n, data))
 
     def run(self) -> None:
         while not self.stop.is_set():
