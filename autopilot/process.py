@@ -62,7 +62,7 @@ from autopilot.recorder import McapRecorder
 from autopilot.records import (command_message, new_epoch, status_message, stop_message, target_message,
                                tick_topics)
 from autopilot.roles import make_role
-from autopilot.rt_sched import raise_loop_priority
+from autopilot.rt_sched import raise_loop_priority, settle_heap
 from autopilot.viz import ViewerFeed
 from autopilot.zenoh_link import ZenohLink
 
@@ -200,6 +200,7 @@ class AutopilotProcess:
     def start(self, rt_priority: bool = False, udp_readers: bool = True) -> None:
         """MAVLink readers (not for UDP if the host reads them: host_many.py), priority, "ready"."""
         self.link.start(self._on_mavlink, udp_readers)
+        settle_heap()  # no full garbage collection of the start-up heap in the loop (rt_sched.py)
         if rt_priority:  # this thread only, after the readers: a thread inherits its creator's policy
             raise_loop_priority(self.cfg.rt_priority, self.counters)
         announce(self.cfg)

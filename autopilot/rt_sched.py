@@ -20,6 +20,7 @@ and the refusal is counted (``rt_priority_refused``), never fatal.
 
 from __future__ import annotations
 
+import gc
 import logging
 import os
 from collections import Counter
@@ -41,3 +42,21 @@ def raise_loop_priority(priority: int, counters: Counter) -> bool:
         return False
     log.info("loop thread at SCHED_RR priority %d", priority)
     return True
+
+
+_collected = False  # the process's start-up garbage was collected (settle_heap)
+
+
+def settle_heap() -> None:
+    """Before the first tick: collect the start-up garbage once, then freeze every object built
+    so far (imports, dialects, each vessel's links, stores and recorders) out of the cyclic
+    collector's reach (``gc.freeze``). The collector still runs, but a full collection then
+    walks only what the loop made since, not the whole heap: measured in a ``--host-many 25``
+    process, a full collection took 26-31 ms, which stopped every hosted loop for longer than a
+    period (the only overruns of a 60 s, 50-follower run, ``tests/benchmarks/run.py --only
+    scale50``); the plant's took 10-15 ms. Later calls (the next hosted vessel) only freeze."""
+    global _collected
+    if not _collected:
+        gc.collect()
+        _collected = True
+    gc.freeze()

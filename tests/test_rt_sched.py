@@ -110,3 +110,25 @@ def test_the_realtime_pacer_keeps_its_deadlines():
     span_s = (ticks[-1].deadline_ns - ticks[0].deadline_ns) * 1e-9
     assert span_s == pytest.approx(0.5, abs=1e-9), "absolute deadlines t0 + k T"
     assert all(t.lateness_ns >= 0 for t in ticks), "never woken before the deadline"
+
+
+def test_settle_heap_collects_once_and_freezes_what_was_built():
+    """In a child interpreter (a frozen heap is the process's for good): objects built before
+    settle_heap are out of the cyclic collector's generations (a full collection in the loop no
+    longer walks them), objects made later are in them, and only the first call collects."""
+    code = """
+import gc
+from autopilot import rt_sched
+calls = []
+real = gc.collect
+gc.collect = lambda *a: calls.append(a) or real(*a)
+built = [[i] for i in range(1000)]
+rt_sched.settle_heap()
+later = [[i] for i in range(10)]
+rt_sched.settle_heap()
+newest = [[0]]
+tracked = {id(o) for o in gc.get_objects()}
+print(len(calls), gc.get_freeze_count() > 1000, id(built) in tracked, id(later) in tracked, id(newest) in tracked)
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["1", "True", "False", "False", "True"]

@@ -47,7 +47,7 @@ from collections import Counter, deque
 
 from autopilot.console_script import Parser, add_version_flag, non_negative_int, positive_float, run
 from autopilot.msgs import SCHEMA_VERSION, Pacing, PlantTick, SimClock
-from autopilot.rt_sched import raise_loop_priority
+from autopilot.rt_sched import raise_loop_priority, settle_heap
 from autopilot.viz import MAV_SEVERITY_WARNING, VesselViz, fill_log
 from autopilot.zenoh_link import close_session, payload_encoding, undeclare_all
 from foxglove_schemas_protobuf.Log_pb2 import Log
@@ -142,6 +142,7 @@ class PlantProcess:
         log.info("plant %s: %d dynamic + %d kinematic vessels, physics %.0f Hz, state %.0f Hz, %s",
                  core.scn.name, len(core.ids), len(core.kinematic_ids), 1 / core.h_s,
                  core.settings.state_rate_hz, args.pacing)
+        settle_heap()  # no full garbage collection of the start-up heap in the physics loop
         self._t0 = time.monotonic()
         while not self.stop.is_set() and (last_tick is None or core.tick <= last_tick):
             lateness_ns = self._pace(core.tick) if self.pacing == Pacing.PACING_REALTIME else 0
