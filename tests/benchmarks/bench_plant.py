@@ -136,16 +136,16 @@ def bench_process_publish(n: int, load_rate_hz: float, seconds: float, state_rat
     behind still receives its backlog; counting too early showed 50-80 % "lost" that all came).
     Returns sent, received, the share received, both per wall second of the plant's run, and the
     pace (sim s per wall s)."""
-    import argparse
     import subprocess
 
-    from sitl_plant.process.cli import PlantProcess
+    from sitl_plant.process.cli import PlantProcess, build_parser
 
     port = free_port()
     endpoint = f"tcp/127.0.0.1:{port}"
     scn = make_sea_scenario(n, load_rate_hz, state_rate_hz)
-    args = argparse.Namespace(zenoh=endpoint, connect=[], zenoh_namespace=None, mcap=None, pacing="realtime",
-                              speedup=1.0, duration=seconds)
+    # usv-plant's own parser: every option the process reads has its default (a hand-made
+    # Namespace lost --zenoh-mode when it was added, and the benchmark failed)
+    args = build_parser().parse_args(["--scenario", "sea-state", "--zenoh", endpoint, "--duration", str(seconds)])
     plant = PlantProcess(args, scn)
     counter = subprocess.Popen([sys.executable, "-c", _COUNTER, endpoint], stdin=subprocess.PIPE,
                                stdout=subprocess.PIPE, text=True)
