@@ -1,10 +1,9 @@
 """The MAVLink link of one vessel: its endpoints, optional MAVLink 2 signing, one reader thread
-per endpoint, and the fan-out of every outgoing message to all endpoints.
+per endpoint, and the fan-out of every outgoing message to all endpoints (mavlink_send.py).
 
 Reads:  every endpoint (GCS, peers): each decoded frame from another sysid -> ``on_message(msg)``
-Writes: ``send(msg)`` -> every endpoint (a send error is logged at debug level: a GCS port that
-        is not there yet must not stop the vessel); between ``hold()`` and ``release()`` the
-        thread's frames go out bundled, one datagram per endpoint (the loop's tick)
+Writes: ``send(msg)`` -> every endpoint, ``hold()`` / ``release()`` a tick's frames bundled
+        (mavlink_send.py)
 Counts: ``counters`` (shared with the vehicle, reported in SYS_STATUS): rejected_input (read
         errors, BAD_DATA frames), unsigned_refused (signing on, unsigned frame of a kind that
         changes state: PARAM_SET, COMMAND_*, SET_MODE, MISSION uploads / clear / set-current,
@@ -44,7 +43,7 @@ from typing import Callable
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mav
 
-from autopilot.mavlink_frame import pack
+from autopilot.mavlink_send import Fanout
 from autopilot.signing_store import SigningStore
 from autopilot.frame_screen import FrameScreen, ScreenRule
 from autopilot.socket_filter import attach, kernel_drops
@@ -58,9 +57,6 @@ log = logging.getLogger("usv-autopilot")
 # before the plausibility gate, which a spoofer could otherwise hold in a disagreement failsafe).
 # Other telemetry and reads pass unsigned: an unsigned GCS still sees the vessel.
 DRAIN_FRAMES = 16  # frames one drain() reads at most before its caller looks at the clock again
-# a held bundle (hold) at most this long: under any path's MTU (IPv6 guarantees 1280), so a
-# datagram is never fragmented; a MAVLink 2 frame is at most 280 bytes
-MAX_BUNDLE_BYTES = 1200
 UNSIGNED_REFUSED = {mav.MAVLINK_MSG_ID_PARAM_SET, mav.MAVLINK_MSG_ID_COMMAND_LONG, mav.MAVLINK_MSG_ID_COMMAND_INT,
                     mav.MAVLINK_MSG_ID_SETUP_SIGNING, mav.MAVLINK_MSG_ID_SET_MODE, mav.MAVLINK_MSG_ID_MISSION_COUNT,
                     mav.MAVLINK_MSG_ID_MISSION_ITEM, mav.MAVLINK_MSG_ID_MISSION_ITEM_INT,
@@ -147,9 +143,8 @@ class MavlinkLink:
             for c in self._udp:
                 if not c.udp_server:
                     screen_udp(c, self.screen)
-        self._send_lock = threading.Lock()
-        self._holder: int | None = None  # the thread whose frames are held (hold), or None
-        self._held: dict[object, bytearray] = {}  # endpoint -> its held frames
+        self.fanout = Fanout(self.conns)
+        self.send, self.hold, self.release = self.fanout.send, self.fanout.hold, self.fanout.release
         self._stop = threading.Event()
         self._readers: list[threading.Thread] = []
         self._on_message: Callable[[object], None] | None = None
@@ -238,69 +233,6 @@ class MavlinkLink:
             self.counters["unsigned_refused"] += 1
             return False
         return True
-
-    def hold(self) -> None:
-        """Until ``release``: the frames this thread sends are held, per endpoint, and go out
-        together, one datagram (or TCP write) per endpoint of at most MAX_BUNDLE_BYTES. The loop
-        holds its tick's frames (the streams that are due, SYSTEM_TIME, STATUSTEXTs), as
-        ArduPilot's UDP output bundles its messages: one send a tick instead of one a frame, and
-        a receiver woken once (a send costs 55-60 µs of CPU here when the path is cold, 10 µs
-        warm). A frame sent meanwhile from another thread (a reader's reply) first sends what
-        is held, so every endpoint still gets the frames in sequence order."""
-        with self._send_lock:
-            self._flush()
-            self._holder = threading.get_ident()
-
-    def release(self) -> None:
-        """Send what ``hold`` kept (at once, a datagram per endpoint) and stop holding."""
-        with self._send_lock:
-            self._holder = None
-            self._flush()
-
-    def send(self, msg) -> None:
-        """To every endpoint. Every message goes to all of them, so their sequence numbers move
-        together and, unsigned, one packing (mavlink_frame.py) serves all (the relay has one
-        endpoint per follower: packing was most of its telemetry cost); signed, each endpoint
-        signs its own frame."""
-        with self._send_lock:
-            held = self._holder == threading.get_ident()
-            if not held and self._holder is not None:
-                self._flush()  # the holder's frames first: the wire stays in sequence order
-            if self.conns and self.conns[0].mav.signing.sign_outgoing:
-                for c in self.conns:
-                    self._out(c, msg.pack(c.mav), held)
-                return
-            buf = pack(msg, self.conns[0].mav) if self.conns else b""
-            for c in self.conns:
-                self._out(c, buf, held)
-
-    def _out(self, conn, buf: bytes, held: bool) -> None:
-        """What pymavlink's MAVLink.send does after packing: write (or hold), then count the frame."""
-        if held:
-            q = self._held.setdefault(conn, bytearray())
-            if q and len(q) + len(buf) > MAX_BUNDLE_BYTES:
-                self._write(conn, bytes(q))
-                q.clear()
-            q += buf
-        else:
-            self._write(conn, buf)
-        m = conn.mav
-        m.seq = (m.seq + 1) % 256
-        m.total_packets_sent += 1
-        m.total_bytes_sent += len(buf)
-
-    def _flush(self) -> None:
-        for conn, q in self._held.items():
-            if q:
-                self._write(conn, bytes(q))
-                q.clear()
-
-    @staticmethod
-    def _write(conn, buf: bytes) -> None:
-        try:
-            conn.write(buf)
-        except OSError as exc:  # a GCS port that is not there yet: keep flying
-            log.debug("mavlink send failed: %s", exc)
 
     def close(self) -> None:
         """Stop the readers (each wakes within 0.2 s) and close the endpoints."""

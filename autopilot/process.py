@@ -35,6 +35,7 @@ no-thrust ActuatorCommand (so it never skips one).
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import sys
@@ -71,6 +72,13 @@ log = logging.getLogger("usv-autopilot")
 
 def params_metadata(store: ParamStore) -> dict:
     return {k: (int(v) if isinstance(v, bool) else v) for k, v in store.values.items()}
+
+
+def close_recorder(rec: McapRecorder, store: ParamStore, counters: dict) -> None:
+    """The run's parameters and counters as the MCAP's metadata, then its summary and index."""
+    rec.add_metadata("params", params_metadata(store))
+    rec.add_metadata("counters", counters)
+    rec.close()
 
 
 def open_recorder(cfg: AutopilotConfig, store: ParamStore) -> McapRecorder:
@@ -183,9 +191,8 @@ class AutopilotProcess:
         self.ready.on_param_change(name)
         log.info("parameter %s = %r", name, self.store.get(name))
 
-    def _boot_ms(self, own) -> int:
-        sim = self.lockstep and own is not None
-        return own.stamp_ns // 1_000_000 if sim else int((time.monotonic() - self.t_start) * 1e3)
+    def _boot_ms(self, own) -> int:  # lockstep: sim time
+        return own.stamp_ns // 1_000_000 if self.lockstep and own is not None else int((time.monotonic() - self.t_start) * 1e3)
 
     def _keep_gcs_fed(self) -> None:
         """Lockstep with no plant tick for a while: heartbeats go on."""
@@ -220,11 +227,9 @@ class AutopilotProcess:
         except Exception:  # noqa: BLE001 - the loop never dies: count, log, zero the command
             self.counters["loop_errors"] += 1
             log.exception("tick %d failed; commanding zero", tick.index)
-            try:
+            with contextlib.suppress(Exception):  # the zero command is best effort
                 self.seq += 1
                 self.zenoh.publish_cmd(stop_message(self.cfg.sysid, self.seq, epoch=self.epoch).SerializeToString())
-            except Exception:  # noqa: BLE001
-                pass
         finally:
             self.link.release()
 
@@ -278,9 +283,7 @@ class AutopilotProcess:
     def close(self) -> None:
         self.stop.set()
         self.link.close()
-        self.rec.add_metadata("params", params_metadata(self.store))
-        self.rec.add_metadata("counters", {"rejected_state": self.own_input.rejected, "overruns": self.pacer.overruns,
-                                           "unsigned_refused": self.counters["unsigned_refused"], **self.counters})
-        self.rec.close()
+        close_recorder(self.rec, self.store, {"rejected_state": self.own_input.rejected, "overruns": self.pacer.overruns,
+                                              "unsigned_refused": self.counters["unsigned_refused"], **self.counters})
         self.zenoh.close()
         log.info("stopped")

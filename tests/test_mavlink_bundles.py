@@ -16,7 +16,8 @@ from pymavlink.dialects.v20 import common as mav
 
 from autopilot.frame_screen import FrameScreen, ScreenRule, frames_of
 from autopilot.leader_input import LEADER_MSG_IDS
-from autopilot.mavlink_link import MAX_BUNDLE_BYTES, MavlinkLink
+from autopilot.mavlink_link import MavlinkLink
+from autopilot.mavlink_send import MAX_BUNDLE_BYTES
 from autopilot.mavlink_vehicle import VEHICLE_MSG_IDS
 from conftest import ROOT
 from plantproc import free_port, tcp_base_port

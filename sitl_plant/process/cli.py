@@ -142,7 +142,6 @@ class PlantProcess:
         log.info("plant %s: %d dynamic + %d kinematic vessels, physics %.0f Hz, state %.0f Hz, %s",
                  core.scn.name, len(core.ids), len(core.kinematic_ids), 1 / core.h_s,
                  core.settings.state_rate_hz, args.pacing)
-        settle_heap()  # no full garbage collection of the start-up heap in the physics loop
         self._t0 = time.monotonic()
         while not self.stop.is_set() and (last_tick is None or core.tick <= last_tick):
             lateness_ns = self._pace(core.tick) if self.pacing == Pacing.PACING_REALTIME else 0
@@ -352,6 +351,7 @@ def _main(argv: list[str] | None) -> int:
                       len(proc.participants.live_autopilots()), args.wait_autopilots, args.wait_timeout,
                       proc.participants.missing_relays() if args.wait_relays else "not waited for")
         raise_loop_priority(args.rt_priority, Counter())  # this (the physics) thread only; refused: one warning
+        settle_heap()  # no full garbage collection of the start-up heap in the physics loop
         print("ready", flush=True)
         return proc.run()
     finally:
