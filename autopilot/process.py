@@ -221,7 +221,7 @@ class AutopilotProcess:
         return 0
 
     def _tick(self, tick: Tick) -> None:
-        self.link.hold()  # the tick's frames go out together, one datagram per endpoint (mavlink_link.py)
+        self.link.hold()  # the tick's frames go out together, one datagram per endpoint (mavlink_send.py)
         try:
             self._step(tick)
         except Exception:  # noqa: BLE001 - the loop never dies: count, log, zero the command
