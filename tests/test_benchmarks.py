@@ -29,3 +29,21 @@ def test_runner_refuses_an_unknown_benchmark():
     p = subprocess.run([sys.executable, str(ROOT / "tests" / "benchmarks" / "run.py"), "--only", "nope"],
                        capture_output=True, text=True, timeout=60, cwd=ROOT)
     assert p.returncode == 2 and "unknown benchmark nope" in p.stderr
+
+
+def test_every_quick_benchmark_still_runs(tmp_path):
+    """Every benchmark of ``--quick`` (all but the long real-time ones) gives its figures and none
+    fails: the sea benchmark once failed unnoticed for sessions (a hand-made Namespace missing a
+    new option). What it measures is not judged here (a shared CI box), only that it runs."""
+    sys.path.insert(0, str(ROOT / "tests" / "benchmarks"))
+    from run import BENCHES, NOT_QUICK
+
+    out = tmp_path / "bench.json"
+    p = subprocess.run([sys.executable, str(ROOT / "tests" / "benchmarks" / "run.py"), "--quick", "--json", str(out)],
+                       capture_output=True, text=True, timeout=600, cwd=ROOT)
+    assert p.returncode == 0, p.stderr[-3000:]
+    ran = {line.split(":")[0] for line in p.stderr.splitlines() if line.endswith(" s") and ": " in line}
+    assert ran >= set(BENCHES) - set(NOT_QUICK), p.stderr[-3000:]
+    figures = json.loads(out.read_text())["figures"]
+    failed = [f["name"] for f in figures if "failed" in f["name"]]
+    assert not failed and len(figures) >= 15, failed or len(figures)
