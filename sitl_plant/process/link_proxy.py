@@ -90,17 +90,16 @@ class LinkProxy:
         """A datagram with none of the leader's position frames passes at once, untouched; from
         one that has them (the leader bundles a tick's frames: mavlink_link.py ``hold``) the
         position frames kept go ``latency_ms`` late and the others at once, as two datagrams."""
-        msgs = self.parser.parse_buffer(data) or []
-        position = [m for m in msgs if m.get_srcSystem() == self.leader and m.get_type() in POSITION]
+        position, rest = [], []
+        for m in self.parser.parse_buffer(data) or []:
+            (position if m.get_srcSystem() == self.leader and m.get_type() in POSITION else rest).append(m)
         if not position:
             self._push(now, data)
             return
         kept = [m for m in position if self._decide(m)]
-        rest = b"".join(bytes(m.get_msgbuf()) for m in msgs if not any(m is p for p in position))
-        if rest:
-            self._push(now, rest)
-        if kept:
-            self._push(now + self.cfg.latency_s, b"".join(bytes(m.get_msgbuf()) for m in kept))
+        for due, msgs in ((now, rest), (now + self.cfg.latency_s, kept)):
+            if msgs:
+                self._push(due, b"".join(bytes(m.get_msgbuf()) for m in msgs))
 
     def _push(self, due: float, data: bytes) -> None:
         self._n += 1
