@@ -6,8 +6,9 @@ own state per tick through its zenoh callback and the leader's SYSTEM_TIME (ever
 GLOBAL_POSITION_INT + ATTITUDE (their 10 Hz stream rate) through its MAVLink handler, as the plant
 and the relay would. Per tick:
 
-- ``overhead``: own-state decode + the loop's ``_step`` (leader input, role, command and status
-  build + encode, zenoh publish, MCAP record, MAVLink telemetry) minus the controller update;
+- ``overhead``: own-state decode + the loop's ``_tick`` (leader input, role, command and status
+  build + encode, zenoh publish, MCAP record, MAVLink telemetry held and sent as one datagram, as
+  the loop runs it) minus the controller update;
 - ``control``: the controller update inside that tick (the baseline: the law itself);
 - ``leader_rx``: parsing the leader's three MAVLink frames and handing them to the loop (the
   reader thread's share per tick).
@@ -113,7 +114,7 @@ def measure(ticks: int, pace_s: float = 0.0) -> dict[str, list[float]]:
                     time.sleep(pace_s)
                     t1, c1 = time.perf_counter_ns(), time.thread_time_ns()
                 proc.own_input.on_payload(payloads[k])
-                proc._step(Tick(2 * k, int(round(k * dt * 1e9)), 0))
+                proc._tick(Tick(2 * k, int(round(k * dt * 1e9)), 0))
                 t2, c2 = time.perf_counter_ns(), time.thread_time_ns()
                 if k >= ticks // 10:
                     for name, value in (("leader_rx", t1 - t0), ("leader_rx_cpu", c1 - c0),
