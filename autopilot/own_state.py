@@ -31,6 +31,7 @@ class OwnStateInput:
         self._lock = threading.Lock()
         self.msg: VesselStateMsg | None = None
         self.rx_s = -math.inf  # clock() when msg arrived
+        self.payload = b""  # msg as it arrived (the loop records these bytes: no re-encoding)
         self.rejected = 0
         self.event = threading.Event()
         from autopilot.zenoh_link import payload_encoding
@@ -57,7 +58,7 @@ class OwnStateInput:
             self._counters["rejected_input"] += 1
             return
         with self._lock:
-            self.msg = m
+            self.msg, self.payload = m, payload
             self.rx_s = self._clock()
         self.event.set()
 
@@ -65,6 +66,11 @@ class OwnStateInput:
         """(last accepted message or None, its receive time)."""
         with self._lock:
             return self.msg, self.rx_s
+
+    def latest_with_payload(self) -> tuple[VesselStateMsg | None, float, bytes]:
+        """latest() and the message's bytes as they arrived, taken together."""
+        with self._lock:
+            return self.msg, self.rx_s, self.payload
 
 
 def as_vessel_state(m: VesselStateMsg | None) -> VesselState | None:

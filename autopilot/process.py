@@ -101,16 +101,19 @@ class TickLog:
         self.topics, self.rec, self.store, self.viewer = tick_topics(sysid), rec, store, viewer
         self.target_msg = VesselStateMsg()  # filled each tick (records.py)
 
-    def record(self, stamp: int, state_tick: int, seq: int, status, own_msg, plan, cmd_msg) -> None:
-        wall, topics = time.time_ns(), self.topics
-        self.rec.write(topics["status"], status, stamp, wall)
-        if cmd_msg is not None:
-            self.rec.write(topics["cmd"], cmd_msg, stamp, wall)
+    def record(self, stamp: int, state_tick: int, seq: int, status: tuple, own: tuple, plan, cmd: tuple | None) -> None:
+        """``status``, ``own`` (the state used; None: none yet) and ``cmd`` (None: no command) as
+        (message, its bytes as sent or received): recorded as they are, not encoded again."""
+        wall, topics, write = time.time_ns(), self.topics, self.rec.write
+        write(topics["status"], status[0], stamp, wall, status[1])
+        if cmd is not None:
+            write(topics["cmd"], cmd[0], stamp, wall, cmd[1])
+        own_msg = own[0]
         if own_msg is not None:
-            self.rec.write(topics["state_in"], own_msg, stamp, wall)
+            write(topics["state_in"], own_msg, stamp, wall, own[1])
         if plan is not None and plan.target is not None:
-            self.rec.write(topics["target"], target_message(self.store.get("FOLL_SYSID"), stamp, seq, state_tick,
-                                                            plan.target, out=self.target_msg), stamp, wall)
+            write(topics["target"], target_message(self.store.get("FOLL_SYSID"), stamp, seq, state_tick, plan.target,
+                                                   out=self.target_msg), stamp, wall)
         point = None if plan is None or plan.target is None else slot_position(plan.target, plan.geometry)
         self.viewer.record(stamp, wall, own_msg, point)
 
@@ -237,35 +240,35 @@ class AutopilotProcess:
         t0 = time.monotonic_ns()
         self.viewer.start_tick()
         now = self._now()
-        own_msg, own_rx = self.own_input.latest()
+        own_msg, own_rx, own_data = self.own_input.latest_with_payload()
         if self.lockstep and self.role.tracks_leader and own_msg is not None:
             self.leader_input.advance_to(own_msg.stamp_ns, self.stop)
         leader, leader_age = self.leader_input.snapshot(now)
         state_age = 0.0 if self.lockstep else self._clock() - own_rx
-        stamp = own_msg.stamp_ns if own_msg is not None else 0
-        state_tick = own_msg.tick if own_msg is not None else 0
+        stamp, state_tick = (own_msg.stamp_ns, own_msg.tick) if own_msg is not None else (0, 0)
         own = as_vessel_state(own_msg)
         own = own if own is None or self.nav is None else self.nav.update(1.0 / self.cfg.rate_hz, own)
         self.ready.before_plan()  # arm_on_start: arms at the first tick the pre-arm checks pass
         plan = self.role.plan(now, own, leader) if self.role.commands else None
         self.seq += 1
-        tau_u = tau_r = 0.0
-        st = None
+        tau_u, tau_r, st, cmd = 0.0, 0.0, None, None  # cmd: (the command message, its bytes)
         if plan is not None:
             stale_own = own_msg is None or state_age > self.store.get("FS_STATE_TMO_S")
             if not stale_own and self.vehicle.armed and plan.target is not None:
-                cmd, st = self.ctrl.update(1.0 / self.cfg.rate_hz, own, plan.target, plan.geometry)
-                tau_u, tau_r = cmd.tau_u_n, cmd.tau_r_nm
+                out, st = self.ctrl.update(1.0 / self.cfg.rate_hz, own, plan.target, plan.geometry)
+                tau_u, tau_r = out.tau_u_n, out.tau_r_nm
             cmd_msg = command_message(self.cfg.sysid, stamp, self.seq, state_tick, tau_u, tau_r, plan.mode,
                                       epoch=self.epoch, out=self._msgs[0])
-            self.zenoh.publish_cmd(cmd_msg.SerializeToString())
+            cmd = (cmd_msg, cmd_msg.SerializeToString())
+            self.zenoh.publish_cmd(cmd[1])
         status = status_message(sysid=self.cfg.sysid, stamp_ns=stamp, seq=self.seq, tick=tick, st=st, tau_u_n=tau_u,
                                 tau_r_nm=tau_r, compute_ns=time.monotonic_ns() - t0, leader_age_s=leader_age,
                                 state_age_s=state_age, mode=int(self.vehicle.mode), failsafe=self.role.failsafe,
                                 overruns=self.pacer.overruns, out=self._msgs[1])
+        status_data = status.SerializeToString()
         if plan is not None:
-            self.zenoh.publish_status(status.SerializeToString())
-        self.tick_log.record(stamp, state_tick, self.seq, status, own_msg, plan, cmd_msg if plan is not None else None)
+            self.zenoh.publish_status(status_data)
+        self.tick_log.record(stamp, state_tick, self.seq, (status, status_data), (own_msg, own_data), plan, cmd)
         self.ready.after_command(1.0 / self.cfg.rate_hz, tau_u, own)
         telem = self.ready.telemetry(own_msg, self._boot_ms(own_msg), state_age, tau_u, not self.rec.closed)
         if st is not None:

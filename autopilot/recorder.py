@@ -168,33 +168,32 @@ class McapRecorder:
 
     def write(self, topic: str, msg, sim_time_ns: int, wall_time_ns: int | None = None,
               data: bytes | None = None) -> None:
-        """``data``: msg already serialized (by a caller that sends it elsewhere too)."""
+        """``data``: msg already serialized (by a caller that sends it elsewhere too). Called
+        several times every tick: one call, the channel looked up once (registered on first use)."""
         if self.closed:
             return
         try:
-            self._write(topic, msg, sim_time_ns, wall_time_ns, data)
+            ch = self._channels.get(topic)
+            if ch is None:
+                ch = self._channel(topic, msg)
+            seq = self._seq.get(ch, 0)
+            self._seq[ch] = seq + 1
+            self._writer.add_message(ch, time.time_ns() if wall_time_ns is None else wall_time_ns,
+                                     msg.SerializeToString() if data is None else data,
+                                     max(int(sim_time_ns), 0), seq)
+            self.messages += 1
+            now = time.monotonic()
+            if now - self._last_flush >= self._flush_interval_s:
+                self._flush(now)
         except OSError as exc:
             self._fail(exc)
 
-    def _write(self, topic: str, msg, sim_time_ns: int, wall_time_ns: int | None, data: bytes | None) -> None:
-        ch = self._channel(topic, msg)
-        seq = self._seq.get(ch, 0)
-        self._seq[ch] = seq + 1
-        self._writer.add_message(
-            channel_id=ch,
-            log_time=wall_time_ns if wall_time_ns is not None else time.time_ns(),
-            data=msg.SerializeToString() if data is None else data,
-            publish_time=max(int(sim_time_ns), 0),
-            sequence=seq,
-        )
-        self.messages += 1
-        now = time.monotonic()
-        if now - self._last_flush >= self._flush_interval_s:
-            if self._sync.error is not None:
-                raise self._sync.error
-            self._writer.flush()
-            self._sync.dirty.set()
-            self._last_flush = now
+    def _flush(self, now: float) -> None:
+        if self._sync.error is not None:
+            raise self._sync.error
+        self._writer.flush()
+        self._sync.dirty.set()
+        self._last_flush = now
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
         if self.closed:
