@@ -120,3 +120,42 @@ def test_neither_a_forged_seq_nor_a_restarted_autopilot_locks_a_vessel_out():
     assert c.tau[0, 0] == 8.0
     assert c.submit(2, cmd(seq=2**64 - 1, epoch=0xBAD, tau_u_n=-1.0)) is None  # forged, another epoch
     assert c.submit(2, cmd(seq=4 + ticks, epoch=b, tau_u_n=9.0)) is None and c.tau[0, 0] == 9.0, "no lockout at all"
+
+
+def test_messages_are_the_plants_own_refilled_with_every_field_each_tick():
+    """One message of each kind per vessel, refilled every tick (plant_messages.py): the same
+    objects tick after tick, each equal to a message built anew from that tick's numbers, so a
+    field set at one tick (a FORMATION mode, a thrust) never survives into the next (STOP, 0)."""
+    from autopilot.msgs import EnvironmentLoads, VesselState
+
+    def fresh(c):
+        out = []
+        for vid, xs, (tu, tr), w, i in zip(c.ids, c.x.tolist(), c.tau.tolist(), c.w.tolist(), range(len(c.ids))):
+            lat, lon = c.settings.origin.to_geodetic(xs[0], xs[1])
+            out.append((
+                VesselState(schema_version=SCHEMA_VERSION, vessel_id=vid, stamp_ns=c.t_ns, seq=c.seq, tick=c.tick,
+                            x_n_m=xs[0], y_e_m=xs[1], psi_rad=math.remainder(xs[2], 2 * math.pi), u_ms=xs[3],
+                            v_ms=xs[4], r_rads=xs[5], lat_deg=lat, lon_deg=lon),
+                ActuatorCommand(schema_version=SCHEMA_VERSION, vessel_id=vid, stamp_ns=c.t_ns, seq=max(c.cmd_seq[i], 0),
+                                state_tick=max(c.cmd_state_tick[i], 0), tau_u_n=tu, tau_r_nm=tr,
+                                mode=CommandMode.COMMAND_MODE_STOP if c.stale[i] else CommandMode.COMMAND_MODE_FORMATION),
+                EnvironmentLoads(schema_version=SCHEMA_VERSION, vessel_id=vid, stamp_ns=c.t_ns, d_u_n=w[0], d_v_n=w[1],
+                                 d_r_nm=w[2])))
+        return out
+
+    c = core(cmd_timeout_s=0.05)
+    ids_first = None
+    seen_modes = set()
+    for k in range(12):  # vessel 2 commanded at tick 1, stale (timed out) from tick 7; vessel 3 never
+        if k == 1:
+            c.submit(2, cmd(seq=1, tau_u_n=5e4, tau_r_nm=1e6, state_tick=7))
+        c.apply_timeouts()
+        got = list(zip(c.state_messages()[1:], c.applied_messages(), c.load_messages()))
+        ids_now = [id(m) for row in got for m in row]
+        ids_first = ids_first or ids_now
+        assert ids_now == ids_first, "the same message objects every tick"
+        assert got == fresh(c), f"tick {k}: a refilled message differs from one built anew"
+        seen_modes.add(got[0][1].mode)
+        c.step()
+    assert seen_modes == {CommandMode.COMMAND_MODE_STOP, CommandMode.COMMAND_MODE_FORMATION}
+    assert c.stale_events == 1 and got[0][1].tau_u_n == 0.0

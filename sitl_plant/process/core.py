@@ -25,6 +25,7 @@ from autopilot.msgs import SCHEMA_VERSION, ActuatorCommand, CommandMode, Environ
 from sitl_plant.physics.actuators import Thrusters
 from sitl_plant.physics.hull import hull_rhs, rk4_step
 from sitl_plant.physics.sensing import OwnStateSensor
+from sitl_plant.process.plant_messages import PlantMessages, fill_state
 from sitl_plant.scenario import Scenario
 
 # Beyond these a command is a bug, not a thrust: rejected as out of range (the printed law of the
@@ -92,6 +93,7 @@ class PlantCore:
         self.rejected: Counter = Counter()
         self.stale_events = 0
         self.seq = 0
+        self.msgs = PlantMessages(self.kinematic_ids, self.ids)
 
     @property
     def t_ns(self) -> int:
@@ -155,9 +157,9 @@ class PlantCore:
     def apply_timeouts(self) -> list[int]:
         """Zero every command older than cmd_timeout; returns the ids that just went stale."""
         newly = []
-        limit = self.settings.cmd_timeout_ns
+        oldest_ok = self.t_ns - self.settings.cmd_timeout_ns  # an accepted stamp before this is stale
         for i, vid in enumerate(self.ids):
-            if not self.stale[i] and self.t_ns - self.cmd_stamp_ns[i] > limit:
+            if not self.stale[i] and self.cmd_stamp_ns[i] < oldest_ok:
                 self.stale[i] = True
                 self.tau[i] = 0.0
                 self.stale_events += 1
@@ -181,16 +183,15 @@ class PlantCore:
 
     # --- messages ------------------------------------------------------------------------
     def state_messages(self, publish: bool = True) -> list[VesselState]:
-        """States of every vessel now; ``publish`` counts a publication (seq + 1)."""
+        """States of every vessel now; ``publish`` counts a publication (seq + 1). The messages
+        are the plant's own, refilled by the next call (plant_messages.py)."""
         if publish:
             self.seq += 1
-        out = []
-        origin = self.settings.origin
-        for vid in self.kinematic_ids:
-            xs = self.scn.leader_path.state(self.t_s)
-            out.append(self._state(vid, xs, origin, True))
-        for i, vid in enumerate(self.ids):
-            out.append(self._state(vid, self.x[i].tolist(), origin, False))
+        origin, t_ns, states = self.settings.origin, self.t_ns, self.msgs.states
+        out = [fill_state(states[vid], vid, t_ns, self.seq, self.tick, self.scn.leader_path.state(self.t_s), origin, True)
+               for vid in self.kinematic_ids]
+        out += [fill_state(states[vid], vid, t_ns, self.seq, self.tick, xs, origin, False)
+                for vid, xs in zip(self.ids, self.x.tolist())]
         return out
 
     def measured_messages(self, states: list[VesselState]) -> list[VesselState]:
@@ -200,42 +201,20 @@ class PlantCore:
         if not self.scn.impairments.own_state.enabled:
             return states
         meas = self.sensor.measure(self.t_s).tolist()
-        origin = self.settings.origin
-        return [m if m.kinematic else self._state(m.vessel_id, meas[self.index[m.vessel_id]], origin, False)
+        origin, measured = self.settings.origin, self.msgs.measured
+        return [m if m.kinematic else fill_state(measured[m.vessel_id], m.vessel_id, self.t_ns, self.seq, self.tick,
+                                                 meas[self.index[m.vessel_id]], origin, False)
                 for m in states]
-
-    def _state(self, vid, xs, origin, kinematic):
-        lat, lon = origin.to_geodetic(xs[0], xs[1])
-        return VesselState(
-            schema_version=SCHEMA_VERSION, vessel_id=vid, stamp_ns=self.t_ns, seq=self.seq, tick=self.tick,
-            x_n_m=xs[0], y_e_m=xs[1], psi_rad=math.remainder(xs[2], 2 * math.pi), u_ms=xs[3], v_ms=xs[4],
-            r_rads=xs[5], lat_deg=lat, lon_deg=lon, kinematic=kinematic,
-        )
 
     def applied_messages(self) -> list[ActuatorCommand]:
         """The thrust the hulls get: the held command, or with [impairments.thrusters] the
         thrusters' output over the last step."""
         applied = self.thrusters.applied if self.scn.impairments.thrusters.enabled else self.tau
-        return self._command_messages(applied, with_mode=True)
+        return self.msgs.commands(True, self.t_ns, applied, self.cmd_seq, self.cmd_state_tick, self.stale)
 
     def held_messages(self) -> list[ActuatorCommand]:
         """The held commands (before the thrusters), for the log when [impairments.thrusters] is on."""
-        return self._command_messages(self.tau, with_mode=False)
-
-    def _command_messages(self, tau: np.ndarray, with_mode: bool) -> list[ActuatorCommand]:
-        out = []
-        for i, vid in enumerate(self.ids):
-            m = ActuatorCommand(schema_version=SCHEMA_VERSION, vessel_id=vid, stamp_ns=self.t_ns,
-                                seq=max(self.cmd_seq[i], 0), state_tick=max(self.cmd_state_tick[i], 0),
-                                tau_u_n=float(tau[i, 0]), tau_r_nm=float(tau[i, 1]))
-            if with_mode:
-                m.mode = CommandMode.COMMAND_MODE_STOP if self.stale[i] else CommandMode.COMMAND_MODE_FORMATION
-            out.append(m)
-        return out
+        return self.msgs.commands(False, self.t_ns, self.tau, self.cmd_seq, self.cmd_state_tick, None)
 
     def load_messages(self) -> list[EnvironmentLoads]:
-        return [
-            EnvironmentLoads(schema_version=SCHEMA_VERSION, vessel_id=vid, stamp_ns=self.t_ns,
-                             d_u_n=float(self.w[i, 0]), d_v_n=float(self.w[i, 1]), d_r_nm=float(self.w[i, 2]))
-            for i, vid in enumerate(self.ids)
-        ]
+        return self.msgs.loads(self.t_ns, self.w)

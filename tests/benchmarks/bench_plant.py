@@ -3,6 +3,8 @@
 Not a test: measured by the runner (``.venv/bin/python tests/benchmarks/run.py --only plant,publish,sea``).
 
 - step: PlantCore.step (RK4 of eq. (1) for all N hulls + the paper's loads), us per vessel;
+- messages: the messages a physics tick records (every vessel's state, applied command and
+  loads: plant_messages.py), us per vessel, beside the step of the same vessels;
 - publish: VesselState build + serialize + zenoh put over loopback TCP to a subscriber in a
   second session, messages per second sustained, and the share received;
 - sea (``bench_sea_pace``, ``bench_process_publish``): N hulls with every load on (the sea-state
@@ -50,6 +52,21 @@ def bench_step(n: int, repeats: int = 5) -> list[float]:
         for _ in range(steps):
             core.step()
         samples.append((time.perf_counter() - t0) / steps / n * 1e6)
+    return samples
+
+
+def bench_messages(n: int, repeats: int = 5) -> list[float]:
+    """us per vessel for the messages one physics tick records (state, applied command, loads)."""
+    core = make_core(n)
+    calls = max(20, min(1000, 20000 // n))
+    samples = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(calls):
+            core.state_messages(publish=False)
+            core.applied_messages()
+            core.load_messages()
+        samples.append((time.perf_counter() - t0) / calls / (n + 1) * 1e6)  # + the kinematic leader's state
     return samples
 
 

@@ -8,7 +8,8 @@ each baseline) and writes the same as JSON. Benchmarks (``--only``; all by defau
   controller  us per FormationController.update, paper and practical presets | a no-op call
   loop        us per autopilot tick beyond the control law (bench_loop_tick.py) | the law itself;
               the same ticks paced 20 ms apart, as the loop runs them (cold caches: 3-4x dearer here)
-  plant       us per vessel per plant step, N vessels | a per-vessel loop of the same step
+  plant       us per vessel per plant step, N vessels | a per-vessel loop of the same step; us per
+              vessel for the messages a physics tick records (plant_messages.py) | that step
   publish     states/s the plant's publication sustains over zenoh | N = 1
   sea         1000 hulls, every load on (waves, gusty wind, current): PlantCore pace, and the plant
               process's 10 Hz states received by a zenoh subscriber | the same with the loads
@@ -116,13 +117,16 @@ def bench_loop(a) -> list[Figure]:
 
 def bench_plant(a) -> list[Figure]:
     from bench_core import bench_plant as looped
-    from bench_plant import bench_step
+    from bench_plant import bench_messages, bench_step
 
     out = []
     for n in (1, 10) if a.quick else (1, 10, 100, 1000):
         base = [looped(min(n, 100), max(20, 2000 // min(n, 100)), True) for _ in range(3)]
-        out.append(figure(f"plant step, N = {n}", "us/vessel", bench_step(n, 3 if a.quick else 5),
-                          [("per-vessel loop", base)]))
+        step = bench_step(n, 3 if a.quick else 5)
+        out.append(figure(f"plant step, N = {n}", "us/vessel", step, [("per-vessel loop", base)]))
+        if n in (10, 100):
+            out.append(figure(f"plant messages of a tick, N = {n}", "us/vessel", bench_messages(n, 3 if a.quick else 5),
+                              [("plant step", step)]))
     return out
 
 

@@ -1,0 +1,65 @@
+"""The plant's messages out, one of each kind per vessel, refilled every tick. Pure: no I/O.
+
+Every physics tick the plant records each vessel's state, applied command and loads, and it
+publishes the states at ``state_rate_hz``. Built anew, that was three schema objects a vessel a
+tick, from numpy one element at a time, with a protobuf enum looked up per vessel: for 51 vessels
+1.24 ms a tick against 0.28 ms for the hulls' RK4 step itself, and 0.47 ms refilled, of which the
+states' geodesy (to_geodetic, 5 us a vessel) is most (tests/benchmarks/run.py --only plant,
+"plant messages of a tick"). Here each message is made once and every one of its fields is set
+at every fill, so a message carries nothing over from the tick before (tests/test_plant_core.py);
+the numbers leave numpy once a tick (``tolist``).
+
+A filled message is valid until the next fill of its kind: the plant serializes, publishes and
+records it within the tick. ``states`` and ``measured`` are separate sets (the truth is recorded
+beside what the autopilots are told when [impairments.own_state] is on).
+"""
+
+from __future__ import annotations
+
+import math
+
+from autopilot.geodesy import GeoOrigin
+from autopilot.msgs import SCHEMA_VERSION, ActuatorCommand, CommandMode, EnvironmentLoads, VesselState
+
+_STOP, _FORMATION = CommandMode.COMMAND_MODE_STOP, CommandMode.COMMAND_MODE_FORMATION
+TWO_PI = 2.0 * math.pi
+
+
+def fill_state(m: VesselState, vid: int, stamp_ns: int, seq: int, tick: int, xs, origin: GeoOrigin,
+               kinematic: bool) -> VesselState:
+    """``xs``: (x_n, y_e, psi, u, v, r) as floats; psi wrapped to (-pi, pi]."""
+    x, y = xs[0], xs[1]
+    lat, lon = origin.to_geodetic(x, y)
+    m.schema_version, m.vessel_id, m.stamp_ns, m.seq, m.tick = SCHEMA_VERSION, vid, stamp_ns, seq, tick
+    m.x_n_m, m.y_e_m, m.psi_rad, m.u_ms, m.v_ms, m.r_rads = x, y, math.remainder(xs[2], TWO_PI), xs[3], xs[4], xs[5]
+    m.lat_deg, m.lon_deg, m.kinematic = lat, lon, kinematic
+    return m
+
+
+class PlantMessages:
+    def __init__(self, kinematic_ids: list[int], ids: list[int]) -> None:
+        self.ids = ids
+        self.states = {vid: VesselState() for vid in [*kinematic_ids, *ids]}  # the truth
+        self.measured = {vid: VesselState() for vid in ids}  # what the own-state sensor tells
+        self._applied = [ActuatorCommand() for _ in ids]
+        self._held = [ActuatorCommand() for _ in ids]
+        self._loads = [EnvironmentLoads() for _ in ids]
+
+    def commands(self, applied: bool, stamp_ns: int, tau, seqs: list[int], state_ticks: list[int],
+                 stale: list[bool] | None) -> list[ActuatorCommand]:
+        """The applied (``applied``) or held commands ``tau`` (n, 2); ``stale`` gives the applied
+        ones their mode (STOP when stale, else FORMATION); the held ones carry none."""
+        out = self._applied if applied else self._held
+        for m, vid, (tu, tr), seq, st, i in zip(out, self.ids, tau.tolist(), seqs, state_ticks, range(len(out))):
+            m.schema_version, m.vessel_id, m.stamp_ns = SCHEMA_VERSION, vid, stamp_ns
+            m.seq, m.state_tick = seq if seq > 0 else 0, st if st > 0 else 0
+            m.tau_u_n, m.tau_r_nm = tu, tr
+            if stale is not None:
+                m.mode = _STOP if stale[i] else _FORMATION
+        return out
+
+    def loads(self, stamp_ns: int, w) -> list[EnvironmentLoads]:
+        """``w`` (n, 3): surge, sway, yaw loads."""
+        for m, vid, (du, dv, dr) in zip(self._loads, self.ids, w.tolist()):
+            m.schema_version, m.vessel_id, m.stamp_ns, m.d_u_n, m.d_v_n, m.d_r_nm = SCHEMA_VERSION, vid, stamp_ns, du, dv, dr
+        return self._loads
