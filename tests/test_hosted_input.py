@@ -14,7 +14,7 @@ from collections import Counter
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.frame_screen import ScreenRule
-from autopilot.host_many import HostedInput
+from autopilot.host_many import MAX_INPUT_WAIT_S, HostedInput
 from autopilot.leader_input import LEADER_MSG_IDS
 from autopilot.mavlink_link import DRAIN_FRAMES, MavlinkLink
 from autopilot.mavlink_vehicle import VEHICLE_MSG_IDS
@@ -82,10 +82,11 @@ def test_a_flood_holds_the_waiter_one_drain_at_most_and_starves_no_endpoint():
             assert len(got[0]) - before <= DRAIN_FRAMES, "one drain a call per endpoint, bounded"
         assert got[1] and calls <= 2, f"the quiet endpoint read within two waits, not after the flood ({calls})"
         before = len(got[0])
-        inputs.wait(0.0)  # a deadline now: one endpoint read all the same (ticks behind must not starve input)
+        time.sleep(MAX_INPUT_WAIT_S)
+        inputs.wait(0.0)  # a deadline now, input waiting that long: one endpoint read all the same
         assert 0 < len(got[0]) - before <= DRAIN_FRAMES
-        for _ in range(100):
-            inputs.wait(0.0)
+        for _ in range(100):  # gaps long enough for a drain: the rest of the flood is read
+            inputs.wait(0.002)
         t0 = time.monotonic()
         inputs.wait(0.0005)  # nothing waiting, under a millisecond: slept, not polled for a whole one
         assert time.monotonic() - t0 < 0.05 and [m.time_boot_ms for m, _ in got[0]] == list(range(100))
@@ -94,3 +95,31 @@ def test_a_flood_holds_the_waiter_one_drain_at_most_and_starves_no_endpoint():
         for link in links:
             link.close()
 
+
+
+def test_a_drain_waits_for_a_gap_long_enough_and_input_waits_no_longer_than_its_bound():
+    """A drain is started only when the time left before the deadline is over DRAIN_GUARD times
+    what drains cost (else it would make the tick late); input that waited MAX_INPUT_WAIT_S is
+    read even with a deadline due now."""
+    links, ports, got = _links(1)
+    tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        tx.sendto(_frame(_gpi(7), 1), ("127.0.0.1", ports[0]))
+        time.sleep(0.05)  # queued in the kernel
+        inputs = HostedInput(links)
+        inputs.drain_cost_s = 0.01  # drains cost 10 ms: 4 ms left is no gap for one
+        t0 = time.monotonic()
+        inputs.wait(0.004)
+        waited = time.monotonic() - t0
+        assert not got[0] and inputs.deferred == 1, "ready input, no time to read it: put off"
+        assert 0.004 <= waited < 0.004 + 0.003, f"slept to the deadline, not polled at once nor past it ({waited})"
+        inputs.wait(0.0)
+        assert not got[0], "a deadline now, input waiting under MAX_INPUT_WAIT_S: still put off"
+        time.sleep(MAX_INPUT_WAIT_S)
+        inputs.wait(0.0)
+        assert [m.time_boot_ms for m, _ in got[0]] == [7], "input waiting MAX_INPUT_WAIT_S: read, deadline or not"
+        assert 0.0 < inputs.drain_cost_s < 0.01, "the drain's cost measured into the running mean"
+    finally:
+        tx.close()
+        for link in links:
+            link.close()
