@@ -102,8 +102,9 @@ class TickLog:
         self.target_msg = VesselStateMsg()  # filled each tick (records.py)
 
     def record(self, stamp: int, state_tick: int, seq: int, status: tuple, own: tuple, plan, cmd: tuple | None) -> None:
-        """``status``, ``own`` (the state used; None: none yet) and ``cmd`` (None: no command) as
-        (message, its bytes as sent or received): recorded as they are, not encoded again."""
+        """``status``, ``own`` (the state the tick used, its message None before the first) and
+        ``cmd`` (None: no command) as (message, its bytes as sent or received): recorded as they
+        are, not encoded again."""
         wall, topics, write = time.time_ns(), self.topics, self.rec.write
         write(topics["status"], status[0], stamp, wall, status[1])
         if cmd is not None:

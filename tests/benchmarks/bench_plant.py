@@ -42,32 +42,32 @@ def make_core(n: int) -> PlantCore:
     return core
 
 
-def bench_step(n: int, repeats: int = 5) -> list[float]:
-    """us per vessel per PlantCore.step, one sample per repeat."""
-    core = make_core(n)
-    steps = max(20, min(1000, 100000 // n))
+def _us_per_vessel(run, calls: int, vessels: int, repeats: int) -> list[float]:
+    """us per vessel per call of ``run``, one sample per repeat of ``calls`` calls."""
     samples = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        for _ in range(steps):
-            core.step()
-        samples.append((time.perf_counter() - t0) / steps / n * 1e6)
+        for _ in range(calls):
+            run()
+        samples.append((time.perf_counter() - t0) / calls / vessels * 1e6)
     return samples
+
+
+def bench_step(n: int, repeats: int = 5) -> list[float]:
+    """us per vessel per PlantCore.step, one sample per repeat."""
+    core = make_core(n)
+    return _us_per_vessel(core.step, max(20, min(1000, 100000 // n)), n, repeats)
 
 
 def bench_messages(n: int, repeats: int = 5) -> list[float]:
     """us per vessel for the messages one physics tick records (state, applied command, loads)."""
     core = make_core(n)
-    calls = max(20, min(1000, 20000 // n))
-    samples = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(calls):
-            core.state_messages(publish=False)
-            core.applied_messages()
-            core.load_messages()
-        samples.append((time.perf_counter() - t0) / calls / (n + 1) * 1e6)  # + the kinematic leader's state
-    return samples
+
+    def tick() -> None:
+        core.state_messages(publish=False)
+        core.applied_messages()
+        core.load_messages()
+    return _us_per_vessel(tick, max(20, min(1000, 20000 // n)), n + 1, repeats)  # + the kinematic leader's state
 
 
 def bench_publish(n: int, port: int, seconds: float = 2.0) -> tuple[float, float]:
