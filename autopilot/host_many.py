@@ -63,12 +63,8 @@ def check_unique(cfgs: list[AutopilotConfig]) -> list[str]:
     return out
 
 
-# A hosted endpoint's input waits at most this long for a gap between the ticks: beyond it one
-# endpoint is read even if that makes the next tick late (ticks that leave no time must not
-# starve input). 5 ms is a tenth of the leader's 10 Hz stream period, 1 cm of a 2 m/s leader.
-MAX_INPUT_WAIT_S = 0.005
 DRAIN_COST_ALPHA = 0.05  # weight of the newest drain in the running mean of their cost
-DRAIN_GUARD = 2.0  # a drain starts when the time left is over this many times that mean
+DRAIN_GUARD = 2.0  # a timed wait starts a drain when the time left is over this many times that mean
 
 
 class HostedInput:
@@ -76,14 +72,17 @@ class HostedInput:
     next deadline (instead of a reader thread per endpoint: ten vessels' readers woken at once by
     the leader's 10 Hz streams stalled the loop 5-15 ms every 100-120 ms).
 
-    Ticks come first. ``wait`` returns by its timeout, and reads an endpoint (one drain, at most
-    DRAIN_FRAMES frames) only when the time left is over DRAIN_GUARD times the running mean of
-    what a drain costs (measured here: 0.15-0.16 ms median, p90 0.24 ms, 20 followers hosted 10 to
-    a process): a drain started just before a deadline used to make that tick late by the rest of
-    the drain (10 % of drains ran 0.24 ms median past their horizon). Input is not starved: when
-    no endpoint was read for MAX_INPUT_WAIT_S, one is read even if a deadline is due now (the
-    scheduler waits 0 after every tick, so ticks behind still let it in). The last part of a
-    millisecond is slept, not polled (poll's timeout is in whole milliseconds)."""
+    Ticks come first. ``wait`` returns by its timeout. A timed wait (a deadline ahead) reads an
+    endpoint (one drain, at most DRAIN_FRAMES frames) only while the time left is over DRAIN_GUARD
+    times the running mean of what a drain costs (0.15-0.16 ms median, p90 0.24 ms, measured with
+    20 followers hosted 10 to a process): a drain started just before the deadline would make
+    that tick late by the rest of the drain. ``wait(0)``, the scheduler's turn after every tick,
+    reads one endpoint whatever the time, as before: ticks that leave no time to wait still let
+    input in, one endpoint a tick (25 vessels' 10 Hz leader streams are 250 drains a second; their
+    ticks give 1 250 such turns). Deferring these too, with a 5 ms bound on how long input could
+    wait, left 50 followers hosted 25 to a process with 30 of 50 converged and 273 overruns (one
+    run, 2026-12-18): the bound let one drain in per 5 ms, under the 250 a second needed. The last
+    part of a millisecond is slept, not polled (poll's timeout is in whole milliseconds)."""
 
     def __init__(self, links, clock: Callable[[], float] = time.monotonic) -> None:
         self.clock = clock
@@ -93,29 +92,26 @@ class HostedInput:
             self._poll.register(fd, select.POLLIN)
         self._turn = 0  # which endpoint is read first: rotates, so a flooded one cannot starve the rest
         self.drain_cost_s = 0.0  # running mean of a drain's duration
-        self._last_read_s = clock()  # when an endpoint was last read (or input found empty)
-        self.deferred = 0  # drains put off to a later gap (ready input, not enough time left)
+        self.deferred = 0  # timed waits that left ready input for later (not enough time left)
 
     def wait(self, timeout_s: float) -> None:
         horizon = self.clock() + max(timeout_s, 0.0)
         ms = int(timeout_s * 1e3) if timeout_s > 0.0 else 0
         ready = [fd for fd, _ in self._poll.poll(ms)]
         if not ready:
-            self._last_read_s = self.clock()
             if ms == 0 and timeout_s > 0.0:
                 time.sleep(timeout_s)
             return
         self._turn = (self._turn + 1) % len(ready)
         for fd in ready[self._turn:] + ready[:self._turn]:
             now = self.clock()
-            if horizon - now <= DRAIN_GUARD * self.drain_cost_s and now - self._last_read_s < MAX_INPUT_WAIT_S:
+            if timeout_s > 0.0 and horizon - now <= DRAIN_GUARD * self.drain_cost_s:
                 self.deferred += 1
-                if horizon > now:
-                    time.sleep(horizon - now)  # the input is ready, so poll would not wait
+                time.sleep(max(horizon - now, 0.0))  # the input is ready, so poll would not wait
                 return
             link, conn = self.ends[fd]
             link.drain(conn)
-            self._last_read_s = done = self.clock()
+            done = self.clock()
             self.drain_cost_s += DRAIN_COST_ALPHA * ((done - now) - self.drain_cost_s)
             if done >= horizon:
                 return

@@ -14,7 +14,7 @@ from collections import Counter
 from pymavlink.dialects.v20 import common as mav
 
 from autopilot.frame_screen import ScreenRule
-from autopilot.host_many import MAX_INPUT_WAIT_S, HostedInput
+from autopilot.host_many import HostedInput
 from autopilot.leader_input import LEADER_MSG_IDS
 from autopilot.mavlink_link import DRAIN_FRAMES, MavlinkLink
 from autopilot.mavlink_vehicle import VEHICLE_MSG_IDS
@@ -82,9 +82,10 @@ def test_a_flood_holds_the_waiter_one_drain_at_most_and_starves_no_endpoint():
             assert len(got[0]) - before <= DRAIN_FRAMES, "one drain a call per endpoint, bounded"
         assert got[1] and calls <= 2, f"the quiet endpoint read within two waits, not after the flood ({calls})"
         before = len(got[0])
-        time.sleep(MAX_INPUT_WAIT_S)
-        inputs.wait(0.0)  # a deadline now, input waiting that long: one endpoint read all the same
+        inputs.drain_cost_s = 1.0  # however dear drains seem
+        inputs.wait(0.0)  # the turn after a tick: one endpoint read all the same (ticks behind must not starve input)
         assert 0 < len(got[0]) - before <= DRAIN_FRAMES
+        inputs.drain_cost_s = 0.0
         for _ in range(100):  # gaps long enough for a drain: the rest of the flood is read
             inputs.wait(0.002)
         t0 = time.monotonic()
@@ -97,10 +98,10 @@ def test_a_flood_holds_the_waiter_one_drain_at_most_and_starves_no_endpoint():
 
 
 
-def test_a_drain_waits_for_a_gap_long_enough_and_input_waits_no_longer_than_its_bound():
-    """A drain is started only when the time left before the deadline is over DRAIN_GUARD times
-    what drains cost (else it would make the tick late); input that waited MAX_INPUT_WAIT_S is
-    read even with a deadline due now."""
+def test_a_timed_wait_starts_a_drain_only_in_a_gap_long_enough_for_it():
+    """A wait with a deadline ahead reads ready input only while the time left is over
+    DRAIN_GUARD times what drains cost (else it would make the tick late); it then sleeps to
+    the deadline. The turn after a tick (wait(0)) reads it all the same."""
     links, ports, got = _links(1)
     tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
@@ -114,11 +115,13 @@ def test_a_drain_waits_for_a_gap_long_enough_and_input_waits_no_longer_than_its_
         assert not got[0] and inputs.deferred == 1, "ready input, no time to read it: put off"
         assert 0.004 <= waited < 0.004 + 0.003, f"slept to the deadline, not polled at once nor past it ({waited})"
         inputs.wait(0.0)
-        assert not got[0], "a deadline now, input waiting under MAX_INPUT_WAIT_S: still put off"
-        time.sleep(MAX_INPUT_WAIT_S)
-        inputs.wait(0.0)
-        assert [m.time_boot_ms for m, _ in got[0]] == [7], "input waiting MAX_INPUT_WAIT_S: read, deadline or not"
+        assert [m.time_boot_ms for m, _ in got[0]] == [7], "the turn after a tick reads it"
         assert 0.0 < inputs.drain_cost_s < 0.01, "the drain's cost measured into the running mean"
+        tx.sendto(_frame(_gpi(8), 1), ("127.0.0.1", ports[0]))
+        time.sleep(0.05)
+        inputs.drain_cost_s = 0.001
+        inputs.wait(0.004)  # 4 ms left, drains cost 1 ms: read at once, then the rest waited out
+        assert [m.time_boot_ms for m, _ in got[0]] == [7, 8] and inputs.deferred == 1
     finally:
         tx.close()
         for link in links:
