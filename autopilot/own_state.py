@@ -64,8 +64,7 @@ class OwnStateInput:
 
     def latest(self) -> tuple[VesselStateMsg | None, float]:
         """(last accepted message or None, its receive time)."""
-        with self._lock:
-            return self.msg, self.rx_s
+        return self.latest_with_payload()[:2]
 
     def latest_with_payload(self) -> tuple[VesselStateMsg | None, float, bytes]:
         """latest() and the message's bytes as they arrived, taken together."""

@@ -143,9 +143,7 @@ class McapRecorder:
         self.on_fail: Callable[[str], None] | None = None
 
     def _channel(self, topic: str, msg) -> int:
-        ch = self._channels.get(topic)
-        if ch is not None:
-            return ch
+        """Register the topic's channel (and its schema, once): ``write``, on a topic's first message."""
         name = msg.DESCRIPTOR.full_name
         sid = self._schemas.get(name)
         if sid is None:

@@ -210,11 +210,11 @@ class PlantCore:
         """The thrust the hulls get: the held command, or with [impairments.thrusters] the
         thrusters' output over the last step."""
         applied = self.thrusters.applied if self.scn.impairments.thrusters.enabled else self.tau
-        return self.msgs.commands(True, self.t_ns, applied, self.cmd_seq, self.cmd_state_tick, self.stale)
+        return self.msgs.commands(self.t_ns, applied, self.cmd_seq, self.cmd_state_tick, self.stale)
 
     def held_messages(self) -> list[ActuatorCommand]:
         """The held commands (before the thrusters), for the log when [impairments.thrusters] is on."""
-        return self.msgs.commands(False, self.t_ns, self.tau, self.cmd_seq, self.cmd_state_tick, None)
+        return self.msgs.commands(self.t_ns, self.tau, self.cmd_seq, self.cmd_state_tick, None)
 
     def load_messages(self) -> list[EnvironmentLoads]:
         return self.msgs.loads(self.t_ns, self.w)

@@ -45,12 +45,12 @@ class PlantMessages:
         self._held = [ActuatorCommand() for _ in ids]
         self._loads = [EnvironmentLoads() for _ in ids]
 
-    def commands(self, applied: bool, stamp_ns: int, tau, seqs: list[int], state_ticks: list[int],
+    def commands(self, stamp_ns: int, tau, seqs: list[int], state_ticks: list[int],
                  stale: list[bool] | None) -> list[ActuatorCommand]:
-        """The applied (``applied``) or held commands ``tau`` (n, 2); ``stale`` gives the applied
-        ones their mode (STOP when stale, else FORMATION); the held ones carry none."""
-        out = self._applied if applied else self._held
-        for m, vid, (tu, tr), seq, st, i in zip(out, self.ids, tau.tolist(), seqs, state_ticks, range(len(out))):
+        """The commands ``tau`` (n, 2): with ``stale``, the applied ones, each with its mode (STOP
+        when stale, else FORMATION); without, the held ones, which carry none."""
+        out = self._held if stale is None else self._applied
+        for i, (m, vid, (tu, tr), seq, st) in enumerate(zip(out, self.ids, tau.tolist(), seqs, state_ticks)):
             m.schema_version, m.vessel_id, m.stamp_ns = SCHEMA_VERSION, vid, stamp_ns
             m.seq, m.state_tick = seq if seq > 0 else 0, st if st > 0 else 0
             m.tau_u_n, m.tau_r_nm = tu, tr
