@@ -205,6 +205,63 @@ def test_froude_krylov_closed_form_matches_pressure_integration(wavelength_m, re
     assert np.all(np.abs(closed - numeric) < 2e-3 * scale), (closed, numeric)
 
 
+
+def _random_fleet(n, seed):
+    rng = np.random.default_rng(seed)
+    x = np.zeros((n, 6))
+    x[:, 0], x[:, 1] = rng.uniform(-500.0, 500.0, n), rng.uniform(-500.0, 500.0, n)
+    x[:, 2] = rng.uniform(-math.pi, math.pi, n)  # headings uniform, as the prediction assumes
+    return x, rng.uniform(0.0, 600.0, 30)
+
+
+@pytest.mark.parametrize("sea", [dict(hs_m=1.0, tp_s=6.0, direction_deg=225.0, seed=1),  # the sea-state scenario's
+                                 dict(hs_m=1.0, tp_s=4.0, seed=2, length_m=16.0, beam_m=4.0, draft_m=0.5),
+                                 dict(hs_m=1.5, tp_s=7.0, direction_deg=40.0, n_directions=1, seed=3)])
+def test_heading_table_within_the_error_it_predicts(sea):
+    """The table's loads against the gains evaluated at every call (_fk_loads, ~1e-7): relative
+    rms error per load component as HeadingTable.rms_error predicts from the second differences
+    of its gains (waves.py, "Heading table"), within 20 % either way; and the prediction itself a
+    hundredth of the 10 Hz sampling error (1e-3 rms) or less."""
+    from sitl_plant.physics.environment.waves import _fk_loads
+
+    waves = IrregularWaves(**sea)
+    table = waves.heading_table
+    x, times = _random_fleet(400, 3)
+    got = np.concatenate([waves(t, x) for t in times])
+    ref = np.concatenate([_fk_loads(t, x, *waves._fk) for t in times])
+    rel = np.sqrt(np.mean((got - ref) ** 2, axis=0)) / np.sqrt(np.mean(ref**2, axis=0))
+    assert np.all(table.rms_error < 1e-4), table.rms_error
+    np.testing.assert_allclose(rel, table.rms_error, rtol=0.2)
+
+
+def test_heading_table_error_falls_with_the_node_spacing_squared():
+    from sitl_plant.physics.environment.waves import HeadingTable
+
+    w = IrregularWaves(1.0, 6.0, seed=1)
+    coarse, fine = (HeadingTable(w._f0, w.k_radm, w._rel_rad, 32.0, 8.0, nodes) for nodes in (256, 1024))
+    np.testing.assert_allclose(coarse.rms_error / fine.rms_error, 16.0, rtol=0.05)
+
+
+def test_heading_table_loads_of_a_vessel_do_not_depend_on_its_neighbours():
+    """Bit for bit, alone or anywhere in blocks of any size: the batch engine relies on it."""
+    waves = IrregularWaves(1.0, 6.0, direction_deg=225.0, seed=1)
+    x, times = _random_fleet(130, 5)
+    for t in times[:3]:
+        together = waves(t, x)
+        for i in (0, 1, 63, 64, 65, 129):
+            assert np.array_equal(waves(t, x[i:i + 1])[0], together[i])
+        assert np.array_equal(waves(t, x[60:70]), together[60:70])
+
+
+def test_mixed_fleet_takes_the_gains_at_every_call():
+    L = np.array([32.0, 16.0])
+    waves = IrregularWaves(1.0, 6.0, seed=1, length_m=L, beam_m=np.array([8.0, 4.0]), draft_m=1.0)
+    assert waves.heading_table is None
+    x = states(2)
+    for i in range(2):  # each row as its own one-geometry sea, to the table's error
+        alone = IrregularWaves(1.0, 6.0, seed=1, length_m=float(L[i]), beam_m=float(L[i]) / 4.0, draft_m=1.0)
+        np.testing.assert_allclose(waves(7.0, x)[i], alone(7.0, x[i:i + 1])[0], rtol=1e-3, atol=50.0)
+
 def test_small_box_force_is_buoyancy_on_the_wave_slope():
     # long-wave limit: X = -rho g L B T d(eta)/d(x_b), Y = -rho g L B T d(eta)/d(y_b)
     L, B, T = 2.0, 1.0, 0.01
@@ -450,8 +507,8 @@ def test_sum_of_models_and_per_vessel_geometry():
     total = build_loads(ALL_ON, PAPER, g3, 3)(5.0, x)
     parts = sum(build_loads({k: v}, PAPER, g3, 3)(5.0, x) for k, v in ALL_ON.items())
     np.testing.assert_allclose(total, parts, rtol=1e-12, atol=1e-9)
-    for i in range(3):
-        gi = VesselGeometry(*(float(np.asarray(getattr(g3, f))[i]) for f in
+    for i in range(3):  # one-element arrays: the mixed-fleet wave kernel too (a float takes the heading table)
+        gi = VesselGeometry(*(np.asarray(getattr(g3, f))[i:i + 1] for f in
                               ("length_m", "beam_m", "frontal_area_m2", "lateral_area_m2", "draft_m")))
         np.testing.assert_allclose(total[i], build_loads(ALL_ON, PAPER, gi, 1)(5.0, x[i:i + 1])[0],
                                    rtol=1e-12, atol=1e-9)
