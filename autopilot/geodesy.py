@@ -26,9 +26,33 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Callable
+
+import numpy as np
 
 WGS84_A_M = 6378137.0
 WGS84_E2 = 6.69437999014e-3
+
+
+@dataclass(frozen=True)
+class _Ops:
+    """The functions the formulas call: math's for one point, numpy's for many. On the machines
+    we run on they give the same bits (tests/test_geodesy.py, as the batch engine's kernels:
+    tests/test_batch.py), so a point's coordinates do not depend on how many were converted."""
+
+    sin: Callable
+    cos: Callable
+    sqrt: Callable
+    atan2: Callable
+    degrees: Callable
+
+
+_FLOAT = _Ops(math.sin, math.cos, math.sqrt, math.atan2, math.degrees)
+_ARRAY = _Ops(np.sin, np.cos, np.sqrt, np.arctan2, np.degrees)
+# to_geodetic_many converts fewer points than this one at a time: numpy's ~60 calls a conversion
+# (~0.12 ms) cost more than the floats below it (measured crossover 20-30 points; 1 000 points:
+# 0.7 ms against 5.6 ms one at a time)
+MANY_MIN_POINTS = 24
 
 
 def _ecef(lat_rad: float, lon_rad: float, h_m: float = 0.0) -> tuple[float, float, float]:
@@ -37,19 +61,20 @@ def _ecef(lat_rad: float, lon_rad: float, h_m: float = 0.0) -> tuple[float, floa
     return (n + h_m) * c * math.cos(lon_rad), (n + h_m) * c * math.sin(lon_rad), (n * (1.0 - WGS84_E2) + h_m) * s
 
 
-def _geodetic(x: float, y: float, z: float) -> tuple[float, float, float]:
+def _geodetic(x, y, z, f: _Ops = _FLOAT):
     """ECEF -> (lat rad, lon rad, height m), near the surface and away from the poles (|lat| <= 89
-    deg): each step shrinks the latitude error by about e^2, four give far below 1e-9 m."""
-    p = math.hypot(x, y)
-    lat = math.atan2(z, p * (1.0 - WGS84_E2))
+    deg): each step shrinks the latitude error by about e^2, four give far below 1e-9 m. Floats,
+    or arrays with f = _ARRAY."""
+    p = f.sqrt(x * x + y * y)
+    lat = f.atan2(z, p * (1.0 - WGS84_E2))
     for _ in range(4):
-        s = math.sin(lat)
-        n = WGS84_A_M / math.sqrt(1.0 - WGS84_E2 * s * s)
-        h = p / math.cos(lat) - n
-        lat = math.atan2(z, p * (1.0 - WGS84_E2 * n / (n + h)))
-    s = math.sin(lat)
-    n = WGS84_A_M / math.sqrt(1.0 - WGS84_E2 * s * s)
-    return lat, math.atan2(y, x), p / math.cos(lat) - n
+        s = f.sin(lat)
+        n = WGS84_A_M / f.sqrt(1.0 - WGS84_E2 * s * s)
+        h = p / f.cos(lat) - n
+        lat = f.atan2(z, p * (1.0 - WGS84_E2 * n / (n + h)))
+    s = f.sin(lat)
+    n = WGS84_A_M / f.sqrt(1.0 - WGS84_E2 * s * s)
+    return lat, f.atan2(y, x), p / f.cos(lat) - n
 
 
 @dataclass(frozen=True)
@@ -75,12 +100,24 @@ class GeoOrigin:
 
     def to_geodetic(self, x_n_m: float, y_e_m: float) -> tuple[float, float]:
         """(lat_deg, lon_deg) of the surface point whose tangent-plane North, East are given."""
+        return self._to_geodetic(x_n_m, y_e_m, _FLOAT)
+
+    def to_geodetic_many(self, x_n_m, y_e_m) -> tuple[list[float], list[float]]:
+        """to_geodetic of every point of two equal-length sequences, as lists: the same bits,
+        with numpy from MANY_MIN_POINTS points on (a plant's 1 000 vessels a state tick)."""
+        if len(x_n_m) < MANY_MIN_POINTS:
+            pairs = [self._to_geodetic(x, y, _FLOAT) for x, y in zip(x_n_m, y_e_m)]
+            return [p[0] for p in pairs], [p[1] for p in pairs]
+        lat, lon = self._to_geodetic(np.asarray(x_n_m, float), np.asarray(y_e_m, float), _ARRAY)
+        return lat.tolist(), lon.tolist()
+
+    def _to_geodetic(self, x_n_m, y_e_m, f: _Ops):
         (x0, y0, z0), (sp, cp, sl, cl) = self._frame
         d = (x_n_m * x_n_m + y_e_m * y_e_m) / (2.0 * WGS84_A_M)  # the surface's drop below the plane
         for _ in range(2):  # ECEF of (N, E, D); D corrected by the height found there (mm -> nm)
             x = x0 - sp * cl * x_n_m - sl * y_e_m - cp * cl * d
             y = y0 - sp * sl * x_n_m + cl * y_e_m - cp * sl * d
             z = z0 + cp * x_n_m - sp * d
-            lat, lon, h = _geodetic(x, y, z)
-            d += h
-        return math.degrees(lat), math.degrees(lon)
+            lat, lon, h = _geodetic(x, y, z, f)
+            d = d + h
+        return f.degrees(lat), f.degrees(lon)

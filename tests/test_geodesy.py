@@ -50,3 +50,20 @@ def test_round_trip_is_exact_over_a_formation_area():
     for x, y in [(0.0, 0.0), (0.5, -0.25), (123.4, -567.8), (-2500.0, 2500.0), (4999.0, -3.0)]:
         xx, yy = o.to_local(*o.to_geodetic(x, y))
         assert abs(xx - x) < 1e-6 and abs(yy - y) < 1e-6, (x, y, xx, yy)
+
+
+@pytest.mark.parametrize("origin", ORIGINS, ids=lambda o: f"{o.lat_deg:g},{o.lon_deg:g}")
+def test_many_points_at_once_give_each_point_the_bits_of_one(origin):
+    """to_geodetic_many (numpy from MANY_MIN_POINTS points on) against to_geodetic point by point:
+    bit-equal, so a vessel's published lat/lon do not depend on how many vessels the plant has."""
+    import numpy as np
+
+    from autopilot.geodesy import MANY_MIN_POINTS
+
+    rng = np.random.default_rng(11)
+    for n in (1, MANY_MIN_POINTS - 1, MANY_MIN_POINTS, 1000):
+        x, y = rng.uniform(-10_000.0, 10_000.0, n).tolist(), rng.uniform(-10_000.0, 10_000.0, n).tolist()
+        lat, lon = origin.to_geodetic_many(x, y)
+        one = [origin.to_geodetic(a, b) for a, b in zip(x, y)]
+        assert lat == [p[0] for p in one] and lon == [p[1] for p in one], n
+        assert all(type(v) is float for v in lat + lon)

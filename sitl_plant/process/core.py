@@ -25,7 +25,7 @@ from autopilot.msgs import SCHEMA_VERSION, ActuatorCommand, CommandMode, Environ
 from sitl_plant.physics.actuators import Thrusters
 from sitl_plant.physics.hull import hull_rhs, rk4_step
 from sitl_plant.physics.sensing import OwnStateSensor
-from sitl_plant.process.plant_messages import PlantMessages, fill_state
+from sitl_plant.process.plant_messages import PlantMessages, fill_states
 from sitl_plant.scenario import Scenario
 
 # Beyond these a command is a bug, not a thrust: rejected as out of range (the printed law of the
@@ -188,11 +188,9 @@ class PlantCore:
         if publish:
             self.seq += 1
         origin, t_ns, states = self.settings.origin, self.t_ns, self.msgs.states
-        out = [fill_state(states[vid], vid, t_ns, self.seq, self.tick, self.scn.leader_path.state(self.t_s), origin, True)
-               for vid in self.kinematic_ids]
-        out += [fill_state(states[vid], vid, t_ns, self.seq, self.tick, xs, origin, False)
-                for vid, xs in zip(self.ids, self.x.tolist())]
-        return out
+        lead = [self.scn.leader_path.state(self.t_s)] * len(self.kinematic_ids)
+        return (fill_states(states, self.kinematic_ids, t_ns, self.seq, self.tick, lead, origin, True)
+                + fill_states(states, self.ids, t_ns, self.seq, self.tick, self.x.tolist(), origin, False))
 
     def measured_messages(self, states: list[VesselState]) -> list[VesselState]:
         """What the autopilots are told: ``states`` (the truth, from state_messages) with every
@@ -200,11 +198,10 @@ class PlantCore:
         [impairments.own_state] is off. Call once per published state tick."""
         if not self.scn.impairments.own_state.enabled:
             return states
-        meas = self.sensor.measure(self.t_s).tolist()
-        origin, measured = self.settings.origin, self.msgs.measured
-        return [m if m.kinematic else fill_state(measured[m.vessel_id], m.vessel_id, self.t_ns, self.seq, self.tick,
-                                                 meas[self.index[m.vessel_id]], origin, False)
-                for m in states]
+        meas = fill_states(self.msgs.measured, self.ids, self.t_ns, self.seq, self.tick,
+                           self.sensor.measure(self.t_s).tolist(), self.settings.origin, False)
+        by_id = dict(zip(self.ids, meas))
+        return [m if m.kinematic else by_id[m.vessel_id] for m in states]
 
     def applied_messages(self) -> list[ActuatorCommand]:
         """The thrust the hulls get: the held command, or with [impairments.thrusters] the

@@ -25,15 +25,22 @@ _STOP, _FORMATION = CommandMode.COMMAND_MODE_STOP, CommandMode.COMMAND_MODE_FORM
 TWO_PI = 2.0 * math.pi
 
 
-def fill_state(m: VesselState, vid: int, stamp_ns: int, seq: int, tick: int, xs, origin: GeoOrigin,
+def fill_state(m: VesselState, vid: int, stamp_ns: int, seq: int, tick: int, xs, lat_deg: float, lon_deg: float,
                kinematic: bool) -> VesselState:
-    """``xs``: (x_n, y_e, psi, u, v, r) as floats; psi wrapped to (-pi, pi]."""
+    """``xs``: (x_n, y_e, psi, u, v, r) as floats, psi wrapped to (-pi, pi]; lat, lon of (x_n, y_e)."""
     x, y = xs[0], xs[1]
-    lat, lon = origin.to_geodetic(x, y)
     m.schema_version, m.vessel_id, m.stamp_ns, m.seq, m.tick = SCHEMA_VERSION, vid, stamp_ns, seq, tick
     m.x_n_m, m.y_e_m, m.psi_rad, m.u_ms, m.v_ms, m.r_rads = x, y, math.remainder(xs[2], TWO_PI), xs[3], xs[4], xs[5]
-    m.lat_deg, m.lon_deg, m.kinematic = lat, lon, kinematic
+    m.lat_deg, m.lon_deg, m.kinematic = lat_deg, lon_deg, kinematic
     return m
+
+
+def fill_states(msgs: dict[int, VesselState], ids: list[int], stamp_ns: int, seq: int, tick: int, xs: list,
+                origin: GeoOrigin, kinematic: bool) -> list[VesselState]:
+    """fill_state of each vessel ``ids[i]`` at ``xs[i]``, the geodesy of all of them at once."""
+    lat, lon = origin.to_geodetic_many([s[0] for s in xs], [s[1] for s in xs])
+    return [fill_state(msgs[vid], vid, stamp_ns, seq, tick, s, la, lo, kinematic)
+            for vid, s, la, lo in zip(ids, xs, lat, lon)]
 
 
 class PlantMessages:
