@@ -49,11 +49,12 @@ from autopilot.console_script import Parser, add_version_flag, non_negative_int,
 from autopilot.msgs import SCHEMA_VERSION, Pacing, PlantTick, SimClock
 from autopilot.rt_sched import raise_loop_priority, settle_heap
 from autopilot.viz import MAV_SEVERITY_WARNING, VesselViz, fill_log
-from autopilot.zenoh_link import close_session, payload_encoding, undeclare_all
+from autopilot.zenoh_link import close_session, open_session, payload_encoding, undeclare_all
 from foxglove_schemas_protobuf.Log_pb2 import Log
 
 from .core import PlantCore, PlantSettings
 from .participants import Participants, vessel_id_of
+from .state_outbox import StateOutbox
 from sitl_plant.scenario import ScenarioError, resolve
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
@@ -62,8 +63,6 @@ log = logging.getLogger("usv-plant")
 
 class PlantProcess:
     def __init__(self, args, scn) -> None:
-        from autopilot.zenoh_link import open_session
-
         self.args = args
         self.core = PlantCore(scn, PlantSettings.from_scenario(scn))
         self.pacing = Pacing.PACING_LOCKSTEP if args.pacing == "lockstep" else Pacing.PACING_REALTIME
@@ -73,9 +72,10 @@ class PlantProcess:
         self.session = open_session([args.zenoh], args.connect, args.zenoh_namespace, args.zenoh_mode)
         self.tokens = [self.session.liveliness().declare_token(f"usv/{vid}/alive/plant")
                        for vid in self.core.kinematic_ids + self.core.ids]
-        self.state_pubs = {vid: self.session.declare_publisher(f"usv/{vid}/state",
-                                                               encoding=payload_encoding("VesselState"))
-                           for vid in self.core.kinematic_ids + self.core.ids}
+        self.outbox = StateOutbox({vid: self.session.declare_publisher(f"usv/{vid}/state",
+                                                                       encoding=payload_encoding("VesselState"))
+                                   for vid in self.core.kinematic_ids + self.core.ids},  # lockstep: all at once
+                                  None if self.pacing == Pacing.PACING_LOCKSTEP else self.core.h_s / args.speedup)
         self.clock_pub = self.session.declare_publisher("sim/clock", encoding=payload_encoding("SimClock"))
         self._cmd_encoding = payload_encoding("ActuatorCommand")
         self.cmd_sub = self.session.declare_subscriber("usv/*/cmd", self._on_cmd)
@@ -153,6 +153,7 @@ class PlantProcess:
         An overrun moves the time origin instead of bursting catch-up ticks."""
         period_wall_s = self.core.h_s / self.args.speedup
         deadline = self._t0 + k * period_wall_s
+        self.outbox.put_until(deadline)  # the last state tick's states still waiting (state_outbox.py)
         now = time.monotonic()
         if now < deadline:
             self.stop.wait(deadline - now)
@@ -174,8 +175,7 @@ class PlantProcess:
         if core.is_state_tick():
             states = core.state_messages()
             measured = core.measured_messages(states)  # the truth unless [impairments.own_state] is on
-            for m in measured:
-                self.state_pubs[m.vessel_id].put(m.SerializeToString())
+            self.outbox.publish(measured, start * 1e-9)
             if self.rec and measured is not states:
                 _record_measured(self.rec, self.topics, measured, core.t_ns, wall)
             if self.pacing == Pacing.PACING_LOCKSTEP:
@@ -210,9 +210,10 @@ class PlantProcess:
         if self.rec:
             self.rec.add_metadata("counters", {
                 "ticks": core.tick, "stale_events": core.stale_events, "lockstep_timeouts": self.lockstep_timeouts,
-                "overruns": self.overruns, "new_epochs": core.new_epochs,
+                "overruns": self.overruns, "new_epochs": core.new_epochs, "states_late": self.outbox.late,
                 **{f"rejected_{k}": v for k, v in core.rejected.items()}})
             self.rec.close()
+        self.outbox.put_until(float("inf"))  # the last state tick's states, before the stop is said
         self.participants.close()
         _say_stopped(self.session, self.core.kinematic_ids + self.core.ids)
         undeclare_all([self.cmd_sub, *self.tokens])

@@ -170,7 +170,7 @@ def bench_process_publish(n: int, load_rate_hz: float, seconds: float, state_rat
         assert counter.stdout.readline().strip() == "ready"
         time.sleep(1.0)  # the subscription reaches the plant's session
         sent = [0]
-        pubs = plant.state_pubs
+        pubs = plant.outbox.pubs
         for vid, pub in list(pubs.items()):  # count the plant's own puts, unchanged otherwise
             pubs[vid] = _Counting(pub, sent)
         t0 = time.perf_counter()
