@@ -67,13 +67,14 @@ def floor(followers: int, state_ticks: int) -> float:
             p.wait()
 
 
-def swarm(followers: int, duration_s: float) -> tuple[float, float]:
-    """(steady-state pace in sim s per wall s, start-up to "ready:" in wall s) of a lockstep swarm."""
+def swarm(followers: int, duration_s: float, host_many: int = 1) -> tuple[float, float]:
+    """(steady-state pace in sim s per wall s, start-up to "ready:" in wall s) of a lockstep swarm,
+    its followers one process each or ``host_many`` to a process (autopilot/host_many.py)."""
     with tempfile.TemporaryDirectory() as d:
         log = Path(d) / "run"
         argv = [cli("usv-swarm"), "--lockstep", "--duration", str(duration_s), "-n", str(followers), "--log-dir",
                 str(log), "--gcs-port", str(free_port()), "--zenoh-port", str(free_port()), "--peer-base-port",
-                str(20000 + (os.getpid() % 400) * 100)]
+                str(20000 + (os.getpid() % 400) * 100), *(["--host-many", str(host_many)] if host_many > 1 else [])]
         t0 = time.monotonic()
         p = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         _wait_line(p, "ready:", 120)

@@ -16,7 +16,7 @@ each baseline) and writes the same as JSON. Benchmarks (``--only``; all by defau
               evaluated at every RK4 stage (load_rate_hz = 0); 100 hulls in --quick
   lockstep    lockstep swarm of real processes, 2 followers: pace (sim s per wall s) and start-up |
               bare zenoh ping-pong (floor), in-process simulator (ceiling), one process's imports
-  lockstep20  the same with 20 followers (not in --quick)
+  lockstep20  the same with 20 followers, one process each and --host-many 10 (not in --quick)
   realtime    real-time loop lateness at 50 Hz | a bare sleep loop's lateness (not in --quick)
   scale20     20 real-time followers (usv-swarm) for 60 s: each follower's loop lateness p99, overruns,
               plant overruns, RSS per vessel; one process per vessel at normal scheduling and at
@@ -184,6 +184,9 @@ def _import_floor() -> float:
     return time.monotonic() - t0
 
 
+LOCKSTEP_HOSTED = 10  # followers per autopilot process in the hosted lockstep20 figure
+
+
 def _lockstep(a, followers: int, target_pace: float) -> list[Figure]:
     from bench_lockstep import ceiling, floor, swarm
 
@@ -199,6 +202,13 @@ def _lockstep(a, followers: int, target_pace: float) -> list[Figure]:
         imports = [_import_floor() for _ in range(a.repeat)]
         out.append(figure("lockstep start-up to ready", "s", start, [("one process's imports", imports)],
                           "<= 2 s", max(start) <= 2.0))
+    else:  # the same swarm with its followers hosted LOCKSTEP_HOSTED to a process (autopilot/host_many.py)
+        hosted = [swarm(followers, duration, LOCKSTEP_HOSTED) for _ in range(a.repeat)]
+        out.append(figure(f"lockstep pace, {followers} followers, --host-many {LOCKSTEP_HOSTED}", "x real time",
+                          [r[0] for r in hosted], [("one process each (same run)", pace), ("zenoh ping-pong (floor)",
+                                                   floors)], f">= {target_pace:.0f}x", min(r[0] for r in hosted) >= target_pace))
+        out.append(figure(f"lockstep start-up to ready, {followers} followers, --host-many {LOCKSTEP_HOSTED}", "s",
+                          [r[1] for r in hosted], [("one process each (same run)", start)]))
     return out
 
 
