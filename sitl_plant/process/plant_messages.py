@@ -4,8 +4,9 @@ Every physics tick the plant records each vessel's state, applied command and lo
 publishes the states at ``state_rate_hz``. Built anew, that was three schema objects a vessel a
 tick, from numpy one element at a time, with a protobuf enum looked up per vessel: for 51 vessels
 1.24 ms a tick against 0.28 ms for the hulls' RK4 step itself, and 0.47 ms refilled, of which the
-states' geodesy (to_geodetic, 5 us a vessel) is most (tests/benchmarks/run.py --only plant,
-"plant messages of a tick"). Here each message is made once and every one of its fields is set
+states' geodesy (to_geodetic, 5 us a vessel) was most (tests/benchmarks/run.py --only plant,
+"plant messages of a tick"); ``fill_states`` now converts a fleet's positions at once
+(geodesy.py to_geodetic_many: 1 001 vessels 5.6 -> 0.7 ms, the same bits). Here each message is made once and every one of its fields is set
 at every fill, so a message carries nothing over from the tick before (tests/test_plant_core.py);
 the numbers leave numpy once a tick (``tolist``).
 
