@@ -115,6 +115,24 @@ def test_vectorized_equals_individual():
         np.testing.assert_allclose(together[i:i + 1], alone, rtol=1e-12, atol=1e-12)
 
 
+
+def test_few_hulls_in_floats_give_the_arrays_bits():
+    """Under FLOAT_BELOW_HULLS hulls eq. (1) runs in plain floats (hull.py): the same bits as the
+    array path, headings far beyond +-pi included (psi is not wrapped in the state)."""
+    from sitl_plant.physics import hull as hull_mod
+
+    rng = np.random.default_rng(7)
+    for n in (1, 3, hull_mod.FLOAT_BELOW_HULLS - 1):
+        x = rng.normal(size=(n, 6)) * [500.0, 500.0, 60.0, 4.0, 1.0, 0.2]
+        tau, w = rng.normal(size=(n, 2)) * [2e5, 2e6], rng.normal(size=(n, 3)) * [5e4, 5e4, 5e5]
+        floats = hull_rhs(x, tau, w, PAPER)
+        n_big = hull_mod.FLOAT_BELOW_HULLS  # the same rows at the top of a fleet that takes the arrays
+        big = np.vstack([x, np.zeros((n_big, 6))]), np.vstack([tau, np.zeros((n_big, 2))]), np.vstack([w, np.zeros((n_big, 3))])
+        arrays = hull_rhs(*big, PAPER)[:n]
+        assert np.array_equal(floats, arrays), n
+    assert HullParams(1.0, 2.0, 3, 4.0, 5.0, 6.0).floats == (1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
+    assert HullParams.stack([PAPER, PAPER]).floats is None  # per-vessel arrays: always the arrays
+
 def test_mixed_fleet_stack_equals_individual_presets():
     hulls = [HULL_PRESETS["paper"], HULL_PRESETS["do-jiang-pan"], HULL_PRESETS["paper"]]
     stacked = HullParams.stack(hulls)

@@ -11,7 +11,9 @@ Inputs: tau (N, 2) = [tau_u_n, tau_r_nm] held over the step (ZOH); loads w (N, 3
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Callable
 
 import numpy as np
@@ -30,6 +32,12 @@ class HullParams:
     d22: float | np.ndarray
     d33: float | np.ndarray
 
+    @cached_property
+    def floats(self) -> tuple[float, float, float, float, float, float] | None:
+        """(m11, m22, m33, d11, d22, d33) as floats when every one is a scalar, else None."""
+        vals = [getattr(self, k) for k in ("m11", "m22", "m33", "d11", "d22", "d33")]
+        return tuple(float(v) for v in vals) if all(np.ndim(v) == 0 for v in vals) else None
+
     def as_dict(self) -> dict[str, float]:
         return {k: float(getattr(self, k)) for k in ("m11", "m22", "m33", "d11", "d22", "d33")}
 
@@ -46,8 +54,16 @@ HULL_PRESETS: dict[str, HullParams] = {
 }
 
 
+# fewer hulls than this (of one set of coefficients): eq. (1) in plain floats, a hull at a time.
+# numpy's ~17 calls cost ~20 us a right-hand side whatever N; the floats 3 us for one hull, 6 for
+# four, 20 for sixteen (measured). The same bits either way (tests/test_hull.py).
+FLOAT_BELOW_HULLS = 16
+
+
 def hull_rhs(x: np.ndarray, tau: np.ndarray, w: np.ndarray, p: HullParams) -> np.ndarray:
     """eq. (1): dx/dt for every vessel at once."""
+    if x.shape[0] < FLOAT_BELOW_HULLS and p.floats is not None:
+        return _hull_rhs_floats(x, tau, w, p.floats)
     psi, u, v, r = x[:, 2], x[:, 3], x[:, 4], x[:, 5]
     c, s = np.cos(psi), np.sin(psi)
     out = np.empty_like(x)
@@ -58,6 +74,16 @@ def hull_rhs(x: np.ndarray, tau: np.ndarray, w: np.ndarray, p: HullParams) -> np
     out[:, 4] = (-p.m11 * u * r - p.d22 * v + w[:, 1]) / p.m22
     out[:, 5] = ((p.m11 - p.m22) * u * v - p.d33 * r + tau[:, 1] + w[:, 2]) / p.m33
     return out
+
+
+def _hull_rhs_floats(x: np.ndarray, tau: np.ndarray, w: np.ndarray, coeffs: tuple) -> np.ndarray:
+    """hull_rhs one hull at a time, each expression as the array one evaluates it."""
+    m11, m22, m33, d11, d22, d33 = coeffs
+    cos, sin = math.cos, math.sin
+    return np.array([(u * cos(psi) - v * sin(psi), u * sin(psi) + v * cos(psi), r,
+                      (m22 * v * r - d11 * u + tu + du) / m11, (-m11 * u * r - d22 * v + dv) / m22,
+                      ((m11 - m22) * u * v - d33 * r + tr + dr) / m33)
+                     for (_, _, psi, u, v, r), (tu, tr), (du, dv, dr) in zip(x.tolist(), tau.tolist(), w.tolist())])
 
 
 def rk4_step(f: Callable[[float, np.ndarray], np.ndarray], t: float, x: np.ndarray, h: float) -> np.ndarray:

@@ -75,7 +75,9 @@ class PlantCore:
         # lockstep acknowledgements of the relays of kinematic vessels (no thrust): id -> state tick
         self.ack: dict[int, int] = {vid: -1 for vid in self.kinematic_ids}
         n = len(self.ids)
-        self.x = np.array([f.initial.as_tuple() for f in scn.followers], dtype=float)
+        # Fortran order, as the batch engine's: each state column contiguous for eq. (1) and the
+        # wave kernel's position reads over a large fleet (same arithmetic, same bits)
+        self.x = np.asfortranarray([f.initial.as_tuple() for f in scn.followers], dtype=float)
         self.tau = np.zeros((n, 2))  # applied (held) command
         self.cmd_stamp_ns = np.full(n, -1, dtype=np.int64)  # sim time the held command was accepted
         self.cmd_seq = [-1] * n
