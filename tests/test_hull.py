@@ -130,6 +130,11 @@ def test_few_hulls_in_floats_give_the_arrays_bits():
         big = np.vstack([x, np.zeros((n_big, 6))]), np.vstack([tau, np.zeros((n_big, 2))]), np.vstack([w, np.zeros((n_big, 3))])
         arrays = hull_rhs(*big, PAPER)[:n]
         assert np.array_equal(floats, arrays), n
+    x[0, 2], x[-1, 3] = np.inf, np.nan  # a diverging run: nan where the arrays give nan, no exception
+    with np.errstate(invalid="ignore"):  # numpy's cos(inf): nan, as before the floats
+        got = hull_rhs(x, tau, w, PAPER)
+        ref = hull_rhs(np.vstack([x, np.zeros((n_big, 6))]), *big[1:], PAPER)[:n]
+    assert np.array_equal(got, ref, equal_nan=True) and np.isnan(got[0, 0]) and np.isnan(got[-1, 0])
     assert HullParams(1.0, 2.0, 3, 4.0, 5.0, 6.0).floats == (1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
     assert HullParams.stack([PAPER, PAPER]).floats is None  # per-vessel arrays: always the arrays
 

@@ -63,7 +63,10 @@ FLOAT_BELOW_HULLS = 16
 def hull_rhs(x: np.ndarray, tau: np.ndarray, w: np.ndarray, p: HullParams) -> np.ndarray:
     """eq. (1): dx/dt for every vessel at once."""
     if x.shape[0] < FLOAT_BELOW_HULLS and p.floats is not None:
-        return _hull_rhs_floats(x, tau, w, p.floats)
+        try:
+            return _hull_rhs_floats(x, tau, w, p.floats)
+        except ValueError:  # math.cos(inf) raises where np.cos gives nan: a diverging run, the arrays say it
+            pass
     psi, u, v, r = x[:, 2], x[:, 3], x[:, 4], x[:, 5]
     c, s = np.cos(psi), np.sin(psi)
     out = np.empty_like(x)
