@@ -204,11 +204,12 @@ def _lockstep(a, followers: int, target_pace: float) -> list[Figure]:
                           "<= 2 s", max(start) <= 2.0))
     else:  # the same swarm with its followers hosted LOCKSTEP_HOSTED to a process (autopilot/host_many.py)
         hosted = [swarm(followers, duration, LOCKSTEP_HOSTED) for _ in range(a.repeat)]
-        out.append(figure(f"lockstep pace, {followers} followers, --host-many {LOCKSTEP_HOSTED}", "x real time",
-                          [r[0] for r in hosted], [("one process each (same run)", pace), ("zenoh ping-pong (floor)",
-                                                   floors)], f">= {target_pace:.0f}x", min(r[0] for r in hosted) >= target_pace))
-        out.append(figure(f"lockstep start-up to ready, {followers} followers, --host-many {LOCKSTEP_HOSTED}", "s",
-                          [r[1] for r in hosted], [("one process each (same run)", start)]))
+        h_pace, h_start = [r[0] for r in hosted], [r[1] for r in hosted]
+        label = f"{followers} followers, --host-many {LOCKSTEP_HOSTED}"
+        out.append(figure(f"lockstep pace, {label}", "x real time", h_pace,
+                          [("one process each (same run)", pace), ("zenoh ping-pong (floor)", floors)],
+                          f">= {target_pace:.0f}x", min(h_pace) >= target_pace))
+        out.append(figure(f"lockstep start-up to ready, {label}", "s", h_start, [("one process each (same run)", start)]))
     return out
 
 

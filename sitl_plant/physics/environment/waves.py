@@ -110,6 +110,11 @@ def _col(v):
     return a[:, None] if a.ndim == 1 else a
 
 
+def fk_force_scale(amp_m, k_radm, L, B, T, rho_kgm3: float = RHO_WATER_KGM3):
+    """F0 = rho g a L B (1 - e^(-kT)) per component (module docstring); L, B, T as _col gives them."""
+    return rho_kgm3 * G_MS2 * amp_m * L * B * (1.0 - np.exp(-k_radm * T))
+
+
 def fk_gains(f0, k, c, s, length_m, beam_m):
     """(gx, gy, gn): the Froude-Krylov loads per component are X = gx sin(theta_0), Y = gy
     sin(theta_0), N = gn cos(theta_0) (formulas in the module docstring); c, s = cos, sin of
@@ -128,7 +133,7 @@ def froude_krylov_box(t_s: float, x: np.ndarray, amp_m, omega_rads, k_radm, thet
     module docstring. The gains evaluated at every call (no heading table).
     """
     L, B, T = _col(length_m), _col(beam_m), _col(draft_m)
-    f0 = rho_kgm3 * G_MS2 * amp_m * L * B * (1.0 - np.exp(-k_radm * T))
+    f0 = fk_force_scale(amp_m, k_radm, L, B, T, rho_kgm3)
     ct, st = np.cos(theta_rad), np.sin(theta_rad)
     return _fk_loads(t_s, x, f0, omega_rads, phase_rad, k_radm, ct, st, L, B)
 
@@ -263,7 +268,7 @@ class IrregularWaves:
         self.k_radm = self.omega_rads**2 / G_MS2
         self.phase_rad = rng.uniform(0.0, 2.0 * np.pi, omega.size)[keep]
         L, B, T = _col(length_m), _col(beam_m), _col(draft_m)
-        self._f0 = RHO_WATER_KGM3 * G_MS2 * self.amp_m * L * B * (1.0 - np.exp(-self.k_radm * T))
+        self._f0 = fk_force_scale(self.amp_m, self.k_radm, L, B, T)
         ct, st = np.cos(self.theta_rad), np.sin(self.theta_rad)
         self._kx, self._ky = self.k_radm * ct, self.k_radm * st
         self._fk = (self._f0, self.omega_rads, self.phase_rad, self.k_radm, ct, st, L, B)
