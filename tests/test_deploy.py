@@ -42,7 +42,7 @@ def staged(tmp_path_factory):
 def test_wheel_pulls_only_onboard_dependencies(staged):
     _, wheels = staged
     names = {p.name.split("-")[0].lower() for p in wheels.glob("*.whl")}
-    assert {"numpy", "pymavlink", "eclipse_zenoh", "mcap", "protobuf", "foxglove_schemas_protobuf"} <= names
+    assert {"numpy", "pymavlink", "eclipse_zenoh", "mcap", "protobuf", "foxglove_schemas_protobuf", "fastcrc"} <= names
     assert not names & {"matplotlib", "mavproxy", "pytest", "hypothesis", "grpcio_tools", "foxglove_sdk"}, names
 
 

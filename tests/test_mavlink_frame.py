@@ -54,3 +54,23 @@ def test_signed_links_are_left_to_pymavlink():
     for link in (a, b):
         link.signing.secret_key, link.signing.sign_outgoing, link.signing.timestamp = bytes(32), True, 1000
     assert pack(a.system_time_encode(1, 2), a) == b.system_time_encode(1, 2).pack(b)
+
+
+def test_frame_crcs_come_from_fastcrc_and_equal_pymavlinks_python_crc():
+    """pyproject.toml depends on fastcrc so that pymavlink's dialect (every frame sent and parsed)
+    and its generator's x25crc (frame_screen.py's check) compute the X.25 CRC in compiled code;
+    the CRCs must be those of pymavlink's pure-Python reference, whatever the bytes and the seed."""
+    import random
+
+    from pymavlink.generator import mavcrc
+
+    assert mav.x25crc is mav._x25crc_fast and mavcrc.x25crc is mavcrc.x25crc_fast, "fastcrc not installed"
+    rng = random.Random(3)
+    for n in list(range(0, 40)) + [255, 280, 4096]:
+        data = rng.randbytes(n)
+        want = mavcrc.x25crc_slow(data)
+        assert mav.x25crc(data).crc == mavcrc.x25crc(data).crc == want.crc, n
+        split = rng.randint(0, n)  # accumulated in two parts, as the parser adds CRC_EXTRA
+        fast = mav.x25crc(data[:split])
+        fast.accumulate(data[split:])
+        assert fast.crc == want.crc
