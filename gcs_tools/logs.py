@@ -36,6 +36,20 @@ class FollowerLog:
     counters: dict = field(default_factory=dict)
     complete: bool = True  # every file ended with its footer (False: a process was killed)
     files: int = 1  # process starts joined in this log
+    state_age_s: np.ndarray | None = None  # age of the own state each tick used (None: not read)
+    rate_hz: float = 50.0  # the loop's rate (config metadata): a tick is 1 / rate_hz of loop time
+
+    def failsafe_s(self) -> float:
+        """Loop time (ticks / rate_hz) in the leader-lost fail-safe."""
+        return float(np.count_nonzero(self.failsafe)) / self.rate_hz
+
+    def state_stale_s(self) -> float:
+        """Loop time (ticks / rate_hz) on an own state older than FS_STATE_TMO_S: zero command
+        (process.py), as the loop judged it when it ran."""
+        if self.state_age_s is None:
+            return 0.0
+        tmo_s = float(self.params.get("FS_STATE_TMO_S", "nan"))
+        return float(np.count_nonzero(self.state_age_s > tmo_s)) / self.rate_hz
 
     @property
     def measured(self) -> np.ndarray:
@@ -108,6 +122,8 @@ def read_autopilot_log(*paths: str | Path) -> FollowerLog:
         failsafe=np.array([s.failsafe for s in st]),
         params=meta.get("params", {}), counters=_summed([lg.metadata.get("counters", {}) for lg in logs]),
         complete=all(lg.complete for lg in logs), files=len(logs),
+        state_age_s=np.array([s.state_age_ns * 1e-9 for s in st]),
+        rate_hz=float(meta.get("config", {}).get("rate_hz", 50.0)),
     )
 
 
@@ -142,6 +158,7 @@ def metrics_from_logs(log_dir: str | Path, scenario: str = "sitl") -> tuple[dict
             "lateness_p50_ms": float(np.median(lat)), "lateness_p99_ms": float(np.percentile(lat, 99)),
             "lateness_max_ms": float(np.max(lat)), "compute_p99_ms": float(np.percentile(lg.compute_ms, 99)),
             "process_starts": lg.files, "log_complete": lg.complete,  # False: killed, counters partial
+            "failsafe_s": lg.failsafe_s(), "state_stale_s": lg.state_stale_s(),  # loop time, ticks / rate_hz
         }
         if not np.all(np.isfinite(lg.state)):
             out["stable"] = False

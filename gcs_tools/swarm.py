@@ -182,11 +182,19 @@ def tail(path: Path, n: int = 15) -> str:
     return "\n".join("    " + line for line in lines[-n:])
 
 
+def _causes(loop: dict) -> str:
+    """What a follower's loop went through that can keep it off its slot (metrics_from_logs)."""
+    parts = [f"{loop[k]:.1f} s of the run {what}" for k, what in (("failsafe_s", "in the leader-lost fail-safe"),
+                                                         ("state_stale_s", "on a stale own state (zero command)"))
+             if loop[k] > 0.0] + ([f"{loop['overruns']} overruns"] if loop["overruns"] else [])
+    return "; " + ", ".join(parts) if parts else ""
+
+
 def summary_table(log_dir: Path, scenario: str) -> tuple[str, dict, bool]:
     from gcs_tools.logs import metrics_from_logs
 
     from sitl_plant.scenario import resolve
-    from sitl_plant.verdict import steadiness
+    from sitl_plant.verdict import steadiness, unsteady_reason
 
     m, _, _ = metrics_from_logs(log_dir, scenario)
     written = log_dir / "scenario.toml"  # the swarm's own; else the named scenario's bounds
@@ -197,6 +205,7 @@ def summary_table(log_dir: Path, scenario: str) -> tuple[str, dict, bool]:
     from gcs_tools.logs import follower_logs
 
     finals = {lg.sysid: lg for lg in follower_logs(log_dir) if lg.role == "follower"}
+    why: list[str] = []  # each follower not converged: the bound it failed, and what the loop went through
     for vid, v in sorted(m["vessels"].items(), key=lambda kv: int(kv[0])):
         lg = finals[int(vid)]
         g = lg.geometry
@@ -205,11 +214,15 @@ def summary_table(log_dir: Path, scenario: str) -> tuple[str, dict, bool]:
         fa = abs(math.remainder(lg.angle_rad[ok][-1] - g.angle_rad, 2 * math.pi))
         loop = m["loop"][vid]
         st = steadiness(lg.t_s[ok], lg.dist_m[ok] - g.dist_m, bounds)  # the scenario's [verdict] rule
-        conv = st["steady"] and lg.t_s[ok][-1] - lg.t_s[ok][0] >= bounds.window_s
+        reason = unsteady_reason(st, bounds)  # "": steady over a whole window
+        conv = not reason
         ok_all &= conv
         rows.append(f"{vid:>5}  {fd:15.3f}  {fa:19.4f}  {v['rms_distance_m']:10.3f}  {v['rms_angle_rad']:13.4f}  "
                     f"{v['peak_u']:10.2f}  {v['settle_distance_s'] if v['settle_distance_s'] is not None else float('nan'):8.1f}  "
                     f"{loop['overruns']:8d}  {loop['lateness_p99_ms']:15.2f}  {'yes' if conv else 'NO'}")
+        if not conv:
+            why.append(f"  sysid {vid} not converged: {reason}{_causes(loop)}")
+    rows += why
     for lg in finals.values():
         if not lg.complete or lg.files > 1:
             rows.append(f"  sysid {lg.sysid}: {lg.files} process start(s) joined"

@@ -99,7 +99,23 @@ def steadiness(t: np.ndarray, err_m: np.ndarray, b: VerdictBounds) -> dict:
     settled = bool(np.all(np.abs(ew) < b.settle_dist_m))
     ok = len(tw) > 2 and bool(np.all(np.isfinite(ew)))
     trend = float(np.polyfit(tw - tw[0], ew, 1)[0] * b.window_s) if ok else math.nan
-    return {"settled": settled, "trend_m": trend, "steady": bool(settled and abs(trend) <= b.drift_dist_m)}
+    peak = float(np.max(np.abs(ew))) if len(ew) else math.nan  # nan if any is: max propagates it
+    return {"settled": settled, "trend_m": trend, "steady": bool(settled and abs(trend) <= b.drift_dist_m),
+            "peak_err_m": peak, "span_s": float(t[-1] - t[0]) if len(t) else 0.0}
+
+
+def unsteady_reason(st: dict, b: VerdictBounds) -> str:
+    """Which bound a follower's steadiness() failed, with the numbers ("" if steady over a whole
+    window): the run shorter than window_s, |l - l_d| not below settle_dist_m over the window,
+    or its trend beyond drift_dist_m."""
+    if st["span_s"] < b.window_s:
+        return f"measured for {st['span_s']:.1f} s, shorter than window_s = {b.window_s:g} s"
+    if not st["settled"]:
+        return (f"|l - l_d| reached {st['peak_err_m']:.3f} m in the last {b.window_s:g} s "
+                f"(settle_dist_m = {b.settle_dist_m:g} m)")
+    if not st["steady"]:
+        return f"|l - l_d| drifting {st['trend_m']:+.3f} m per {b.window_s:g} s (drift_dist_m = {b.drift_dist_m:g} m)"
+    return ""
 
 
 def verdict(diverged: bool, duration_s: float, per_vessel: list[dict], b: VerdictBounds) -> str:

@@ -242,6 +242,31 @@ def test_swarm_leader_link_impaired_on_the_wire(tmp_path):
         assert "LEAD_LATENCY_S = 0.1" in cfg and "LEAD_EXTRAP_S = 1.2" in cfg
 
 
+def test_a_follower_off_its_slot_is_told_why_in_the_summary(tmp_path):
+    """A leader link that loses 90 % of the leader's frames, in bursts of ~12 s: the followers spend
+    much of the run in the leader-lost fail-safe and cannot hold their slots. The summary's NO
+    names the bound each failed, with its numbers, and the fail-safe time, which is the log's own
+    count of fail-safe ticks over the loop rate."""
+    from gcs_tools.mcap_files import McapLog
+
+    from autopilot.msgs import ControllerStatus
+
+    p, log = _swarm(tmp_path, "--speedup", "2", "--duration", "30", "--leader-link", "loss=0.9,rate_hz=5,burst=60",
+                    timeout=240)
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-3000:]
+    lines = [l for l in p.stdout.splitlines() if l.strip() and l.split()[0].isdigit()]
+    assert len(lines) == 2 and all(l.rstrip().endswith("NO") for l in lines), p.stdout
+    m = json.loads((log / "metrics.json").read_text())
+    for vid in (2, 3):
+        status = [ControllerStatus.FromString(x.data) for _, _, x in McapLog(log / f"autopilot-{vid}.mcap").messages(
+            {f"usv/{vid}/status"})]
+        failsafe_s = sum(s.failsafe for s in status) / 50.0
+        assert failsafe_s > 2.0 and m["loop"][str(vid)]["failsafe_s"] == pytest.approx(failsafe_s, abs=0.1), failsafe_s
+        why = [l for l in p.stdout.splitlines() if l.startswith(f"  sysid {vid} not converged: ")]
+        assert len(why) == 1 and "m in the last 20 s (settle_dist_m = " in why[0], p.stdout
+        assert f"{m['loop'][str(vid)]['failsafe_s']:.1f} s of the run in the leader-lost fail-safe" in why[0], why
+
+
 def test_every_vessel_serves_mavlink_over_tcp_one_client_after_another(tmp_path):
     """ArduPilot SITL's TCP layout: vessel <sysid> on tcp_base + sysid - 1; a client gets that
     vessel's heartbeats and parameter answers, and after it hangs up the next client is served."""

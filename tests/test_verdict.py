@@ -8,7 +8,7 @@ import pytest
 
 from sitl_plant.scenario import ScenarioError, resolve
 from sitl_plant.verdict import BOUNDED, CONVERGED, DIVERGED, TOO_SHORT, VerdictBounds, divergence, implausible, \
-    steadiness, verdict
+    steadiness, unsteady_reason, verdict
 
 B = resolve("paper-line").verdict
 T = np.arange(0.0, 80.0, 0.02)
@@ -53,6 +53,7 @@ def test_settled_and_flat_is_converged():
     st = steadiness(T, e, B)
     assert st["settled"] and st["steady"] and abs(st["trend_m"]) < B.drift_dist_m
     assert verdict(False, 80.0, [st], B) == CONVERGED
+    assert unsteady_reason(st, B) == ""
 
 
 def test_an_error_still_drifting_is_bounded_even_when_small():
@@ -61,11 +62,21 @@ def test_an_error_still_drifting_is_bounded_even_when_small():
     st = steadiness(T, e, B)
     assert st["settled"] and not st["steady"] and st["trend_m"] == pytest.approx(0.02, rel=1e-6)
     assert verdict(False, 80.0, [st], B) == BOUNDED
+    assert unsteady_reason(st, B) == f"|l - l_d| drifting +0.020 m per {B.window_s:g} s (drift_dist_m = {B.drift_dist_m:g} m)"
 
 
 def test_a_steady_offset_beyond_the_settle_bound_is_bounded():
-    st = steadiness(T, np.full_like(T, 0.6), B)
+    e = np.full_like(T, 0.6)
+    e[-5] = -0.75  # the window's largest |error| is named, whatever its sign
+    st = steadiness(T, e, B)
     assert not st["settled"] and verdict(False, 80.0, [st], B) == BOUNDED
+    assert unsteady_reason(st, B).startswith(f"|l - l_d| reached 0.750 m in the last {B.window_s:g} s")
+
+
+def test_a_run_shorter_than_the_window_says_so():
+    t = np.arange(0.0, 0.5 * B.window_s, 0.02)
+    st = steadiness(t, np.zeros_like(t), B)
+    assert unsteady_reason(st, B) == f"measured for {t[-1]:.1f} s, shorter than window_s = {B.window_s:g} s"
 
 
 def test_diverged_and_too_short():
