@@ -179,6 +179,31 @@ def metrics_from_logs(log_dir: str | Path, scenario: str = "sitl") -> tuple[dict
     return out, res, scn
 
 
+def plant_line(log_dir: str | Path) -> str | None:
+    """One line on how the plant ran, from its MCAP's index: the pace it kept (sim time of its
+    ticks over the wall time its log spans) against the pace asked, and its counters (overruns,
+    commands zeroed as stale, states put late, lockstep timeouts). None without a plant log."""
+    from mcap.reader import make_reader
+
+    path = Path(log_dir) / "plant.mcap"
+    if not path.exists():
+        return None
+    try:
+        with open(path, "rb") as f:
+            reader = make_reader(f)
+            stats = reader.get_summary().statistics
+            meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+        c, scn = meta["counters"], meta["scenario"]
+        wall_s = (stats.message_end_time - stats.message_start_time) * 1e-9
+        sim_s = int(c["ticks"]) * float(scn["physics_step_s"])
+    except Exception as exc:  # noqa: BLE001 - a killed plant's log has no index (mcap_files.py reads it linearly)
+        return f"plant: counters not read ({type(exc).__name__}: its log has no index, or no counters: killed?)"
+    asked = "lockstep" if scn["pacing"] == "lockstep" else f"real time, {float(scn['speedup']):g}x asked"
+    return (f"plant: {sim_s:.1f} s of sim time at {sim_s / wall_s if wall_s > 0 else math.nan:.2f}x real time "
+            f"({asked}); {c['overruns']} overruns, {c['stale_events']} commands zeroed as stale, "
+            f"{c.get('states_late', '0')} states put late, {c['lockstep_timeouts']} lockstep timeouts")
+
+
 # Fields that depend on the wall clock or on the machine's speed, not on the simulation, or
 # (epoch: a random id per process start) on nothing the simulation does.
 WALL_CLOCK_FIELDS = ("compute_ns", "wall_ns", "lateness_ns", "waited_ns", "epoch")

@@ -202,7 +202,7 @@ def summary_table(log_dir: Path, scenario: str) -> tuple[str, dict, bool]:
     (log_dir / "metrics.json").write_text(json.dumps(m, indent=2) + "\n")
     rows = ["sysid  final |l-l_d| m  final |phi-phi_d| rad  RMS dist m  RMS angle rad  peak u m/s  settle s  overruns  lateness p99 ms  converged"]
     ok_all = True
-    from gcs_tools.logs import follower_logs
+    from gcs_tools.logs import follower_logs, plant_line
 
     finals = {lg.sysid: lg for lg in follower_logs(log_dir) if lg.role == "follower"}
     why: list[str] = []  # each follower not converged: the bound it failed, and what the loop went through
@@ -223,6 +223,9 @@ def summary_table(log_dir: Path, scenario: str) -> tuple[str, dict, bool]:
         if not conv:
             why.append(f"  sysid {vid} not converged: {reason}{_causes(loop)}")
     rows += why
+    plant = plant_line(log_dir)
+    if plant is not None:
+        rows.append(plant)
     for lg in finals.values():
         if not lg.complete or lg.files > 1:
             rows.append(f"  sysid {lg.sysid}: {lg.files} process start(s) joined"

@@ -30,6 +30,10 @@ def test_swarm_lockstep_summary_and_logs(tmp_path, n):
     assert "ready:" in p.stdout
     lines = [l for l in p.stdout.splitlines() if l.strip() and l.split()[0].isdigit()]
     assert len(lines) == n and all(l.rstrip().endswith("yes") for l in lines), p.stdout
+    assert "not converged" not in p.stdout
+    plant = [l for l in p.stdout.splitlines() if l.startswith("plant: ")]
+    assert len(plant) == 1 and plant[0].startswith("plant: 40.0 s of sim time at ") and plant[0].endswith(
+        "x real time (lockstep); 0 overruns, 0 commands zeroed as stale, 0 states put late, 0 lockstep timeouts"), plant
     mcaps = sorted(x.name for x in log.glob("*.mcap"))
     assert mcaps == sorted(["plant.mcap"] + [f"autopilot-{i}.mcap" for i in range(1, n + 2)]), "one MCAP per process"
     from mcap.reader import make_reader
@@ -265,6 +269,10 @@ def test_a_follower_off_its_slot_is_told_why_in_the_summary(tmp_path):
         why = [l for l in p.stdout.splitlines() if l.startswith(f"  sysid {vid} not converged: ")]
         assert len(why) == 1 and "m in the last 20 s (settle_dist_m = " in why[0], p.stdout
         assert f"{m['loop'][str(vid)]['failsafe_s']:.1f} s of the run in the leader-lost fail-safe" in why[0], why
+    # the plant kept the pace asked (--speedup 2), measured over its own log's wall-clock span
+    plant = [l for l in p.stdout.splitlines() if l.startswith("plant: 30.0 s of sim time at ")]
+    assert len(plant) == 1 and "x real time (real time, 2x asked); 0 overruns" in plant[0], p.stdout
+    assert 1.9 < float(plant[0].split(" at ")[1].split("x")[0]) < 2.02, plant
 
 
 def test_every_vessel_serves_mavlink_over_tcp_one_client_after_another(tmp_path):
