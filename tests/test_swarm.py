@@ -377,3 +377,24 @@ def test_ticks_on_a_frozen_own_state_are_not_formation_measurements():
     m = lg.measured
     assert m.sum() == 2000 - 1 + 1  # every tick up to the plant's last step (t = 40 s, once), not the NaN
     assert np.all(dist[m] == 6.0) and not m[-9:].any()
+
+
+def test_plant_line_reads_the_index_and_says_when_there_is_none(tmp_path):
+    """The summary's plant line comes from plant.mcap's index; a plant killed before its index
+    was written gets a line that says its counters were not read, not a crash or made-up zeros."""
+    from autopilot.msgs import SimClock
+    from autopilot.recorder import McapRecorder
+    from gcs_tools.logs import plant_line
+
+    assert plant_line(tmp_path) is None  # no plant log at all
+    rec = McapRecorder(tmp_path / "plant.mcap")
+    rec.add_metadata("scenario", {"name": "paper-line", "pacing": "realtime", "speedup": 1.0, "physics_step_s": 0.01})
+    for k in range(3):  # the log spans 2 s of wall clock; the counters say 300 ticks of 0.01 s
+        rec.write("sim/clock", SimClock(tick=k), k * 10_000_000, wall_time_ns=1_000_000_000 * k)
+    rec.add_metadata("counters", {"ticks": 300, "stale_events": 4, "lockstep_timeouts": 0, "overruns": 7, "states_late": 2})
+    rec.close()
+    assert plant_line(tmp_path) == ("plant: 3.0 s of sim time at 1.50x real time (real time, 1x asked); 7 overruns, "
+                                    "4 commands zeroed as stale, 2 states put late, 0 lockstep timeouts")
+    data = (tmp_path / "plant.mcap").read_bytes()
+    (tmp_path / "plant.mcap").write_bytes(data[: len(data) // 2])  # killed: no summary, no footer
+    assert plant_line(tmp_path).startswith("plant: counters not read (")
