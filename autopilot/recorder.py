@@ -37,6 +37,7 @@ import os
 import struct
 import threading
 import time
+from itertools import chain
 from pathlib import Path
 from typing import Callable
 
@@ -49,6 +50,18 @@ from autopilot.msgs import file_descriptor_set
 log = logging.getLogger("usv-recorder")
 _MESSAGE = struct.Struct("<BQHIQQ")  # opcode, record length, channel id, sequence, log time, publish time
 _MESSAGE_FIXED = 22  # bytes of a Message record after its length field, before the data
+_INDEX_HEAD = struct.Struct("<BQHI")  # opcode, record length, channel id, records length
+
+
+class _PackedIndex(MessageIndex):
+    """A chunk's message index of one channel, written with its (log time, offset) pairs in one
+    struct call: mcap's ``MessageIndex.write`` makes two ``write8`` calls per message, which at
+    every chunk's end cost as much as adding the messages did. The same bytes."""
+
+    def write(self, stream) -> None:
+        n = len(self.records)
+        stream.write(_INDEX_HEAD.pack(Opcode.MESSAGE_INDEX, 6 + 16 * n, self.channel_id, 16 * n))
+        stream.write(struct.pack(f"<{2 * n}Q", *chain.from_iterable(self.records)))
 
 
 class _FastWriter(Writer):
@@ -56,7 +69,7 @@ class _FastWriter(Writer):
 
     It does what mcap 1.x's ``Writer.add_message`` + ``ChunkBuilder.add_message`` +
     ``Message.write`` do (statistics, the chunk's time range and message index, the record,
-    the chunk-size check), with the same bytes; it reaches into the Writer's private chunk
+    the chunk-size check), with the same bytes, and its message indexes are ``_PackedIndex``; it reaches into the Writer's private chunk
     builder, so when an mcap release renames those the public path is used instead."""
 
     def __init__(self, *args, **kwargs) -> None:
@@ -78,7 +91,7 @@ class _FastWriter(Writer):
         cb.message_end_time = max(cb.message_end_time, log_time)
         index = cb.message_indices.get(channel_id)
         if index is None:
-            index = cb.message_indices[channel_id] = MessageIndex(channel_id=channel_id, records=[])
+            index = cb.message_indices[channel_id] = _PackedIndex(channel_id=channel_id, records=[])
         buf = cb.record_writer._buffer
         index.records.append((log_time, buf.tell()))
         cb.num_messages += 1
