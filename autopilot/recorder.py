@@ -24,10 +24,12 @@ recorder writes ``<stem>-r<N>.mcap`` with the first free N = 1, 2, ... instead, 
 exclusively; ``self.path`` is the file actually written (gcs_tools/mcap_files.py reads them back
 per vessel, in start order).
 
-Cost: every tick writes several messages (the autopilot 4, the plant about 8 per physics tick),
-so ``_FastWriter`` packs each Message record in one struct call instead of mcap's per-field
-writes (the same bytes, tests/test_recorder_fast.py; 22 -> 6 us a message measured on the shared
-2-core box).
+Cost: every tick writes several messages (the autopilot 4, the plant 3 per vessel per physics
+tick), so ``_FastWriter`` packs each Message record in one struct call instead of mcap's
+per-field writes, and each chunk's message index in one call (the same bytes,
+tests/test_recorder_fast.py; 22 -> 6 us a message measured on the shared 2-core box). The plant
+records a physics tick's messages with one ``write_many`` (one instant: times, statistics and
+the chunk check once): 151 messages (50 hulls) 1.50 -> 0.79 ms, 7 (2 hulls) 82 -> 51 us.
 """
 
 from __future__ import annotations
@@ -98,6 +100,39 @@ class _FastWriter(Writer):
         buf.write(_MESSAGE.pack(Opcode.MESSAGE, _MESSAGE_FIXED + len(data), channel_id, sequence, log_time,
                                 publish_time))
         buf.write(data)
+        finalize()
+
+
+    def add_messages(self, channel_ids: list[int], log_time: int, datas: list[bytes], publish_time: int,
+                     sequences: list[int]) -> None:
+        """Messages of one instant (one log and publish time), as that many ``add_message`` calls
+        would add them, in one call: the records packed and joined, the statistics, the chunk's
+        time range and the chunk-size check once. The chunk may end after the batch instead of
+        inside it; the messages, their order, indexes and statistics are the same."""
+        if self._fast is None:
+            for ch, data, seq in zip(channel_ids, datas, sequences):
+                super().add_message(ch, log_time, data, publish_time, seq)
+            return
+        cb, stats, finalize = self._fast
+        if stats.message_count == 0 or log_time < stats.message_start_time:
+            stats.message_start_time = log_time
+        stats.message_end_time = max(log_time, stats.message_end_time)
+        if cb.num_messages == 0 or log_time < cb.message_start_time:
+            cb.message_start_time = log_time
+        cb.message_end_time = max(cb.message_end_time, log_time)
+        buf, indices, counts, pack = cb.record_writer._buffer, cb.message_indices, stats.channel_message_counts, _MESSAGE.pack
+        offset, parts = buf.tell(), []
+        for ch, data, seq in zip(channel_ids, datas, sequences):
+            index = indices.get(ch)
+            if index is None:
+                index = indices[ch] = _PackedIndex(channel_id=ch, records=[])
+            index.records.append((log_time, offset))
+            counts[ch] += 1
+            parts += (pack(Opcode.MESSAGE, _MESSAGE_FIXED + len(data), ch, seq, log_time, publish_time), data)
+            offset += _MESSAGE.size + len(data)
+        stats.message_count += len(datas)
+        cb.num_messages += len(datas)
+        buf.write(b"".join(parts))
         finalize()
 
 
@@ -193,6 +228,30 @@ class McapRecorder:
                                      msg.SerializeToString() if data is None else data,
                                      max(int(sim_time_ns), 0), seq)
             self.messages += 1
+            now = time.monotonic()
+            if now - self._last_flush >= self._flush_interval_s:
+                self._flush(now)
+        except OSError as exc:
+            self._fail(exc)
+
+    def write_many(self, items: list[tuple[str, object]], sim_time_ns: int, wall_time_ns: int) -> None:
+        """(topic, msg) pairs of one instant, recorded as that many ``write`` calls would record
+        them, in one call (the plant's physics tick: every vessel's state, command and loads)."""
+        if self.closed or not items:
+            return
+        try:
+            channels, seqs, ids, numbers, datas = self._channels, self._seq, [], [], []
+            for topic, msg in items:
+                ch = channels.get(topic)
+                if ch is None:
+                    ch = self._channel(topic, msg)
+                n = seqs.get(ch, 0)
+                seqs[ch] = n + 1
+                ids.append(ch)
+                numbers.append(n)
+                datas.append(msg.SerializeToString())
+            self._writer.add_messages(ids, wall_time_ns, datas, max(int(sim_time_ns), 0), numbers)
+            self.messages += len(items)
             now = time.monotonic()
             if now - self._last_flush >= self._flush_interval_s:
                 self._flush(now)

@@ -73,3 +73,42 @@ def test_the_recorder_syncs_flushed_data_to_the_disk_and_a_failed_sync_stops_rec
     _write_until(rec, lambda: rec.closed)
     assert rec.closed and rec.failed == "Input/output error" and told == ["Input/output error"]
     rec.close()  # nothing left to do: no raise
+
+
+def test_write_many_records_what_as_many_writes_record(tmp_path):
+    """The plant's batched records: the same messages (topic, sequence, times, bytes) in the same
+    order, the same statistics and the same per-channel index, read back as Foxglove reads a
+    file (make_reader, through the index); only where a chunk ends may differ. ~1.7 MB: chunks of
+    256 kB end inside and between the batches."""
+    from mcap.reader import make_reader
+
+    from autopilot.msgs import EnvironmentLoads, VesselState
+    from autopilot.recorder import McapRecorder
+
+    rng = random.Random(11)
+    ticks = []
+    for k in range(1200):
+        batch = [(f"usv/{v}/state", VesselState(vessel_id=v, x_n_m=rng.uniform(-1e3, 1e3), stamp_ns=k)) for v in range(2, 12)]
+        batch += [(f"usv/{v}/loads", EnvironmentLoads(vessel_id=v, d_u_n=rng.uniform(-1e4, 1e4))) for v in range(2, 12)]
+        ticks.append((k * 10_000_000, 1_700_000_000_000_000_000 + k * 9_000_000 + rng.randrange(-10**6, 10**6), batch))
+    one, many = McapRecorder(tmp_path / "one.mcap"), McapRecorder(tmp_path / "many.mcap")
+    for sim, wall, batch in ticks:
+        for topic, msg in batch:
+            one.write(topic, msg, sim, wall)
+        many.write_many(batch, sim, wall)
+    assert one.messages == many.messages == 1200 * 20
+    one.close()
+    many.close()
+
+    def read(path):
+        with open(path, "rb") as f:
+            r = make_reader(f)
+            s = r.get_summary()
+            msgs = [(c.topic, m.sequence, m.log_time, m.publish_time, m.data) for _, c, m in r.iter_messages(log_time_order=False)]
+            per_topic = {c.topic: [m.sequence for _, _, m in r.iter_messages(topics=[c.topic])] for c in s.channels.values()}
+        counts = {s.channels[k].topic: v for k, v in s.statistics.channel_message_counts.items()}
+        return msgs, per_topic, counts, (s.statistics.message_start_time, s.statistics.message_end_time), len(s.chunk_indexes)
+
+    a, b = read(tmp_path / "one.mcap"), read(tmp_path / "many.mcap")
+    assert a[:4] == b[:4]
+    assert a[4] > 4 and b[4] > 4  # several chunks, the index used to read every channel back

@@ -193,17 +193,17 @@ class PlantProcess:
                                                        - start - waited, waited, self.lockstep_timeouts), t_sim, wall)
 
     def _record(self, states, wall) -> None:
-        core, rec, topics = self.core, self.rec, self.topics
+        """The physics tick's records, in one ``write_many``: every vessel's state, applied (and
+        held) command and loads; then the viewer's channels."""
+        core, topics = self.core, self.topics
         t = core.t_ns
-        for m in states if states is not None else core.state_messages(publish=False):
-            rec.write(topics[m.vessel_id]["state"], m, t, wall)
-            self.viewer.state(m, t, wall)
+        states = states if states is not None else core.state_messages(publish=False)
         held = core.held_messages() if core.scn.impairments.thrusters.enabled else []
-        for topic, msgs in (("cmd_applied", core.applied_messages()), ("cmd_held", held)):
-            for m in msgs:
-                rec.write(topics[m.vessel_id][topic], m, t, wall)
-        for m in core.load_messages():
-            rec.write(topics[m.vessel_id]["loads"], m, t, wall)
+        self.rec.write_many([(topics[m.vessel_id][topic], m) for topic, msgs in (
+            ("state", states), ("cmd_applied", core.applied_messages()), ("cmd_held", held),
+            ("loads", core.load_messages())) for m in msgs], t, wall)
+        for m in states:
+            self.viewer.state(m, t, wall)
 
     def close(self) -> None:
         core = self.core
@@ -274,9 +274,7 @@ def _topics(ids: list[int]) -> dict[int, dict[str, str]]:
 
 def _record_measured(rec, topics, measured, t_ns: int, wall: int) -> None:
     """The followers' states as sent to the autopilots (with [impairments.own_state])."""
-    for m in measured:
-        if not m.kinematic:
-            rec.write(topics[m.vessel_id]["state_measured"], m, t_ns, wall)
+    rec.write_many([(topics[m.vessel_id]["state_measured"], m) for m in measured if not m.kinematic], t_ns, wall)
 
 
 def _tick_message(m: PlantTick, core, t_sim: int, k: int, wall: int, lateness_ns: int, compute_ns: int,
