@@ -105,16 +105,17 @@ class TickLog:
         """``status``, ``own`` (the state the tick used, its message None before the first) and
         ``cmd`` (None: no command) as (message, its bytes as sent or received): recorded as they
         are, not encoded again."""
-        wall, topics, write = time.time_ns(), self.topics, self.rec.write
-        write(topics["status"], status[0], stamp, wall, status[1])
+        wall, topics = time.time_ns(), self.topics
+        items = [(topics["status"], *status)]  # one write_many: the tick's messages share one instant
         if cmd is not None:
-            write(topics["cmd"], cmd[0], stamp, wall, cmd[1])
+            items.append((topics["cmd"], *cmd))
         own_msg = own[0]
         if own_msg is not None:
-            write(topics["state_in"], own_msg, stamp, wall, own[1])
+            items.append((topics["state_in"], *own))
         if plan is not None and plan.target is not None:
-            write(topics["target"], target_message(self.store.get("FOLL_SYSID"), stamp, seq, state_tick, plan.target,
-                                                   out=self.target_msg), stamp, wall)
+            items.append((topics["target"], target_message(self.store.get("FOLL_SYSID"), stamp, seq, state_tick,
+                                                           plan.target, out=self.target_msg), None))
+        self.rec.write_many(items, stamp, wall)
         point = None if plan is None or plan.target is None else slot_position(plan.target, plan.geometry)
         self.viewer.record(stamp, wall, own_msg, point)
 

@@ -234,14 +234,15 @@ class McapRecorder:
         except OSError as exc:
             self._fail(exc)
 
-    def write_many(self, items: list[tuple[str, object]], sim_time_ns: int, wall_time_ns: int) -> None:
-        """(topic, msg) pairs of one instant, recorded as that many ``write`` calls would record
-        them, in one call (the plant's physics tick: every vessel's state, command and loads)."""
+    def write_many(self, items: list[tuple[str, object, bytes | None]], sim_time_ns: int, wall_time_ns: int) -> None:
+        """(topic, msg, its bytes or None to serialize it) of one instant, recorded as that many
+        ``write`` calls would record them, in one call (the plant's physics tick: every vessel's
+        state, command and loads; the autopilot's tick: status, command, state, target)."""
         if self.closed or not items:
             return
         try:
             channels, seqs, ids, numbers, datas = self._channels, self._seq, [], [], []
-            for topic, msg in items:
+            for topic, msg, data in items:
                 ch = channels.get(topic)
                 if ch is None:
                     ch = self._channel(topic, msg)
@@ -249,7 +250,7 @@ class McapRecorder:
                 seqs[ch] = n + 1
                 ids.append(ch)
                 numbers.append(n)
-                datas.append(msg.SerializeToString())
+                datas.append(msg.SerializeToString() if data is None else data)
             self._writer.add_messages(ids, wall_time_ns, datas, max(int(sim_time_ns), 0), numbers)
             self.messages += len(items)
             now = time.monotonic()

@@ -88,13 +88,15 @@ def test_write_many_records_what_as_many_writes_record(tmp_path):
     rng = random.Random(11)
     ticks = []
     for k in range(1200):
-        batch = [(f"usv/{v}/state", VesselState(vessel_id=v, x_n_m=rng.uniform(-1e3, 1e3), stamp_ns=k)) for v in range(2, 12)]
-        batch += [(f"usv/{v}/loads", EnvironmentLoads(vessel_id=v, d_u_n=rng.uniform(-1e4, 1e4))) for v in range(2, 12)]
+        batch = [(f"usv/{v}/state", VesselState(vessel_id=v, x_n_m=rng.uniform(-1e3, 1e3), stamp_ns=k), None)
+                 for v in range(2, 12)]
+        loads = [EnvironmentLoads(vessel_id=v, d_u_n=rng.uniform(-1e4, 1e4)) for v in range(2, 12)]
+        batch += [(f"usv/{m.vessel_id}/loads", m, m.SerializeToString()) for m in loads]  # bytes given, as sent
         ticks.append((k * 10_000_000, 1_700_000_000_000_000_000 + k * 9_000_000 + rng.randrange(-10**6, 10**6), batch))
     one, many = McapRecorder(tmp_path / "one.mcap"), McapRecorder(tmp_path / "many.mcap")
     for sim, wall, batch in ticks:
-        for topic, msg in batch:
-            one.write(topic, msg, sim, wall)
+        for topic, msg, data in batch:
+            one.write(topic, msg, sim, wall, data)
         many.write_many(batch, sim, wall)
     assert one.messages == many.messages == 1200 * 20
     one.close()

@@ -199,7 +199,7 @@ class PlantProcess:
         t = core.t_ns
         states = states if states is not None else core.state_messages(publish=False)
         held = core.held_messages() if core.scn.impairments.thrusters.enabled else []
-        self.rec.write_many([(topics[m.vessel_id][topic], m) for topic, msgs in (
+        self.rec.write_many([(topics[m.vessel_id][topic], m, None) for topic, msgs in (
             ("state", states), ("cmd_applied", core.applied_messages()), ("cmd_held", held),
             ("loads", core.load_messages())) for m in msgs], t, wall)
         for m in states:
@@ -274,7 +274,7 @@ def _topics(ids: list[int]) -> dict[int, dict[str, str]]:
 
 def _record_measured(rec, topics, measured, t_ns: int, wall: int) -> None:
     """The followers' states as sent to the autopilots (with [impairments.own_state])."""
-    rec.write_many([(topics[m.vessel_id]["state_measured"], m) for m in measured if not m.kinematic], t_ns, wall)
+    rec.write_many([(topics[m.vessel_id]["state_measured"], m, None) for m in measured if not m.kinematic], t_ns, wall)
 
 
 def _tick_message(m: PlantTick, core, t_sim: int, k: int, wall: int, lateness_ns: int, compute_ns: int,
