@@ -194,16 +194,14 @@ class PlantProcess:
 
     def _record(self, states, wall) -> None:
         """The physics tick's records, in one ``write_many``: every vessel's state, applied (and
-        held) command and loads; then the viewer's channels."""
+        held) command and loads, and the viewer's channels when they are due."""
         core, topics = self.core, self.topics
         t = core.t_ns
         states = states if states is not None else core.state_messages(publish=False)
         held = core.held_messages() if core.scn.impairments.thrusters.enabled else []
         self.rec.write_many([(topics[m.vessel_id][topic], m, None) for topic, msgs in (
             ("state", states), ("cmd_applied", core.applied_messages()), ("cmd_held", held),
-            ("loads", core.load_messages())) for m in msgs], t, wall)
-        for m in states:
-            self.viewer.state(m, t, wall)
+            ("loads", core.load_messages())) for m in msgs] + self.viewer.records(states, t), t, wall)
 
     def close(self) -> None:
         core = self.core
@@ -251,13 +249,17 @@ class PlantViewer:
         self.viz = {vid: VesselViz(vid, truth=True) for vid in vessel_ids}
         self.log_msg = Log(name="plant")
 
-    def state(self, m, t_ns: int, wall: int) -> None:
-        viz = self.viz[m.vessel_id]
-        if self.rec and viz.due(t_ns):
-            fix, tf = viz.pose(t_ns, m.lat_deg, m.lon_deg, m.x_n_m, m.y_e_m, m.psi_rad, m.u_ms, m.v_ms)
-            self.rec.write(viz.topics["fix"], fix, t_ns, wall)
-            self.rec.write(viz.topics["tf"], tf, t_ns, wall)
-            self.rec.write(viz.topics["scene"], viz.setpoint(t_ns, None), t_ns, wall)
+    def records(self, states, t_ns: int) -> list[tuple[str, object, None]]:
+        """(topic, message, None) of the fix, transform and scene of each vessel of ``states``
+        whose viewer channels are due (each vessel's are its own messages, valid until its next)."""
+        out = []
+        for m in states:
+            viz = self.viz[m.vessel_id]
+            if viz.due(t_ns):
+                fix, tf = viz.pose(t_ns, m.lat_deg, m.lon_deg, m.x_n_m, m.y_e_m, m.psi_rad, m.u_ms, m.v_ms)
+                out += ((viz.topics["fix"], fix, None), (viz.topics["tf"], tf, None),
+                        (viz.topics["scene"], viz.setpoint(t_ns, None), None))
+        return out
 
     def note(self, t_ns: int, text: str) -> None:
         """A warning to the process log and, as foxglove.Log, to the MCAP."""
