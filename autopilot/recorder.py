@@ -71,8 +71,9 @@ class _FastWriter(Writer):
 
     It does what mcap 1.x's ``Writer.add_message`` + ``ChunkBuilder.add_message`` +
     ``Message.write`` do (statistics, the chunk's time range and message index, the record,
-    the chunk-size check), with the same bytes, and its message indexes are ``_PackedIndex``; it reaches into the Writer's private chunk
-    builder, so when an mcap release renames those the public path is used instead."""
+    the chunk-size check), with the same bytes, and its message indexes are ``_PackedIndex``;
+    it reaches into the Writer's private chunk builder, so when an mcap release renames those
+    the public path is used instead."""
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
@@ -80,28 +81,7 @@ class _FastWriter(Writer):
         self._fast = parts if None not in parts and hasattr(parts[0], "record_writer") else None
 
     def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0):
-        if self._fast is None:
-            return super().add_message(channel_id, log_time, data, publish_time, sequence)
-        cb, stats, finalize = self._fast
-        if stats.message_count == 0 or log_time < stats.message_start_time:
-            stats.message_start_time = log_time
-        stats.message_end_time = max(log_time, stats.message_end_time)
-        stats.channel_message_counts[channel_id] += 1
-        stats.message_count += 1
-        if cb.num_messages == 0 or log_time < cb.message_start_time:
-            cb.message_start_time = log_time
-        cb.message_end_time = max(cb.message_end_time, log_time)
-        index = cb.message_indices.get(channel_id)
-        if index is None:
-            index = cb.message_indices[channel_id] = _PackedIndex(channel_id=channel_id, records=[])
-        buf = cb.record_writer._buffer
-        index.records.append((log_time, buf.tell()))
-        cb.num_messages += 1
-        buf.write(_MESSAGE.pack(Opcode.MESSAGE, _MESSAGE_FIXED + len(data), channel_id, sequence, log_time,
-                                publish_time))
-        buf.write(data)
-        finalize()
-
+        self.add_messages([channel_id], log_time, [data], publish_time, [sequence])
 
     def add_messages(self, channel_ids: list[int], log_time: int, datas: list[bytes], publish_time: int,
                      sequences: list[int]) -> None:
@@ -214,25 +194,9 @@ class McapRecorder:
 
     def write(self, topic: str, msg, sim_time_ns: int, wall_time_ns: int | None = None,
               data: bytes | None = None) -> None:
-        """``data``: msg already serialized (by a caller that sends it elsewhere too). Called
-        several times every tick: one call, the channel looked up once (registered on first use)."""
-        if self.closed:
-            return
-        try:
-            ch = self._channels.get(topic)
-            if ch is None:
-                ch = self._channel(topic, msg)
-            seq = self._seq.get(ch, 0)
-            self._seq[ch] = seq + 1
-            self._writer.add_message(ch, time.time_ns() if wall_time_ns is None else wall_time_ns,
-                                     msg.SerializeToString() if data is None else data,
-                                     max(int(sim_time_ns), 0), seq)
-            self.messages += 1
-            now = time.monotonic()
-            if now - self._last_flush >= self._flush_interval_s:
-                self._flush(now)
-        except OSError as exc:
-            self._fail(exc)
+        """``data``: msg already serialized (by a caller that sends it elsewhere too); the wall
+        clock now when ``wall_time_ns`` is None. One message of ``write_many``."""
+        self.write_many([(topic, msg, data)], sim_time_ns, time.time_ns() if wall_time_ns is None else wall_time_ns)
 
     def write_many(self, items: list[tuple[str, object, bytes | None]], sim_time_ns: int, wall_time_ns: int) -> None:
         """(topic, msg, its bytes or None to serialize it) of one instant, recorded as that many
