@@ -182,11 +182,19 @@ def tail(path: Path, n: int = 15) -> str:
     return "\n".join("    " + line for line in lines[-n:])
 
 
+_LOOP_CAUSES = (("failsafe_s", "in the leader-lost fail-safe"), ("state_stale_s", "on a stale own state (zero command)"))
+
+
+def _seconds(s: float) -> str:
+    """A duration as read: 0.1 s and up to 0.1 s, below to 0.01 s (one 50 Hz tick is 0.02 s)."""
+    return f"{s:.1f}" if s >= 0.1 else f"{s:.2f}"
+
+
 def _causes(loop: dict) -> str:
     """What a follower's loop went through that can keep it off its slot (metrics_from_logs)."""
-    parts = [f"{loop[k]:.1f} s of the run {what}" for k, what in (("failsafe_s", "in the leader-lost fail-safe"),
-                                                         ("state_stale_s", "on a stale own state (zero command)"))
-             if loop[k] > 0.0] + ([f"{loop['overruns']} overruns"] if loop["overruns"] else [])
+    parts = [f"{_seconds(loop[key])} s of the run {what}" for key, what in _LOOP_CAUSES if loop[key] > 0.0]
+    if loop["overruns"]:
+        parts.append(f"{loop['overruns']} overrun{'' if loop['overruns'] == 1 else 's'}")
     return "; " + ", ".join(parts) if parts else ""
 
 
