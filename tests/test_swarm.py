@@ -275,7 +275,8 @@ def test_a_follower_off_its_slot_is_told_why_in_the_summary(tmp_path):
     # loaded machine may make it overrun once or twice: the counters are read, not required zero)
     plant = [l for l in p.stdout.splitlines() if l.startswith("plant: 30.0 s of sim time at ")]
     assert len(plant) == 1 and "x real time (real time, 2x asked); " in plant[0] and " overruns, " in plant[0], p.stdout
-    assert 1.9 < float(plant[0].split(" at ")[1].split("x")[0]) < 2.02, plant
+    # never faster than asked; slower by what overruns cost (each moves the plant's time origin)
+    assert 1.7 < float(plant[0].split(" at ")[1].split("x")[0]) < 2.02, plant
 
 
 def test_every_vessel_serves_mavlink_over_tcp_one_client_after_another(tmp_path):
