@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from sitl_plant.physics.hull import HullParams
 from sitl_plant.tables import exact_fields
 
 SCHEMA: dict[str, dict[str, str]] = {
@@ -142,6 +143,6 @@ def _ranges(t: dict) -> None:
         for tab in ("own_state", "leader_link"):
             if t[tab][k] > 5.0:
                 raise ImpairmentError(f"impairments.{tab}.{k}: {t[tab][k]:g} s is beyond 5 s")
-    for k in ("m11", "m22", "m33", "d11", "d22", "d33"):
+    for k in HullParams.COEFFS:
         if not 0.1 <= t["model"][k] <= 10.0:
             raise ImpairmentError(f"impairments.model.{k}: factor {t['model'][k]:g} outside [0.1, 10]")

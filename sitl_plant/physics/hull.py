@@ -32,18 +32,20 @@ class HullParams:
     d22: float | np.ndarray
     d33: float | np.ndarray
 
+    COEFFS = ("m11", "m22", "m33", "d11", "d22", "d33")  # the fields, in eq. (1)'s order
+
     @cached_property
     def floats(self) -> tuple[float, float, float, float, float, float] | None:
         """(m11, m22, m33, d11, d22, d33) as floats when every one is a scalar, else None."""
-        vals = [getattr(self, k) for k in ("m11", "m22", "m33", "d11", "d22", "d33")]
+        vals = [getattr(self, k) for k in HullParams.COEFFS]
         return tuple(float(v) for v in vals) if all(np.ndim(v) == 0 for v in vals) else None
 
     def as_dict(self) -> dict[str, float]:
-        return {k: float(getattr(self, k)) for k in ("m11", "m22", "m33", "d11", "d22", "d33")}
+        return {k: float(getattr(self, k)) for k in HullParams.COEFFS}
 
     @staticmethod
     def stack(hulls: list["HullParams"]) -> "HullParams":
-        return HullParams(*(np.array([float(getattr(h, k)) for h in hulls]) for k in ("m11", "m22", "m33", "d11", "d22", "d33")))
+        return HullParams(*(np.array([float(getattr(h, k)) for h in hulls]) for k in HullParams.COEFFS))
 
 
 # Sec. 5 of the paper (m22, d22 as printed) and the Do-Jiang-Pan ship the paper cites, whose

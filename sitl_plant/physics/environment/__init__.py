@@ -195,7 +195,7 @@ def build_loads(cfg: dict, hull: HullParams, geometry: VesselGeometry, n_vessels
     if isinstance(n_vessels, bool) or not isinstance(n_vessels, int) or n_vessels < 1:
         raise ValueError(f"n_vessels: must be an integer >= 1, got {n_vessels!r}")
     c = validate(cfg)
-    for k in ("m11", "m22", "m33", "d11", "d22", "d33"):
+    for k in HullParams.COEFFS:
         _per_vessel(f"hull.{k}", getattr(hull, k), n_vessels)
     for k in ("length_m", "beam_m", "frontal_area_m2", "lateral_area_m2", "draft_m"):
         _per_vessel(f"geometry.{k}", getattr(geometry, k), n_vessels)
