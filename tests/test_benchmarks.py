@@ -47,3 +47,30 @@ def test_every_quick_benchmark_still_runs(tmp_path):
     figures = json.loads(out.read_text())["figures"]
     failed = [f["name"] for f in figures if "failed" in f["name"]]
     assert not failed and len(figures) >= 15, failed or len(figures)
+
+
+def test_the_tick_floor_replays_the_loops_own_library_work(tmp_path):
+    """The floor of the tick beyond the law (bench_loop_tick.replay_floor) does the work the
+    loop's ticks did, no less: its MCAP holds exactly the messages the loop recorded in those
+    ticks (topic, sim time, bytes). A floor that skipped part of the work would look cheaper
+    than the libraries really are."""
+    sys.path.insert(0, str(ROOT / "tests" / "benchmarks"))
+    from collections import Counter
+
+    from bench_loop_tick import measure
+    from mcap.reader import make_reader
+
+    ticks = 200
+    s = measure(ticks, floor=True, log_dir=tmp_path)
+    assert len(s["floor"]) == len(s["overhead"]) == ticks - ticks // 10
+
+    def records(path):  # through the summary and its index, as Foxglove reads a file
+        with open(path, "rb") as f:
+            return Counter((ch.topic, m.publish_time, bytes(m.data)) for _, ch, m in make_reader(f).iter_messages())
+
+    floor = records(tmp_path / "floor.mcap")
+    first = min(t for _, t, _ in floor)
+    loop = Counter({k: n for k, n in records(tmp_path / "autopilot-2.mcap").items() if k[1] >= first})
+    assert floor == loop
+    assert sum(floor.values()) >= 4 * len(s["floor"])  # status, cmd, state_in, target: at least
+    assert 0.0 < sorted(s["floor"])[len(s["floor"]) // 2] < sorted(s["overhead"])[len(s["overhead"]) // 2]

@@ -79,9 +79,105 @@ def _own_payload(k: int, dt: float) -> bytes:
                        lon_deg=lon).SerializeToString()
 
 
-def measure(ticks: int, pace_s: float = 0.0) -> dict[str, list[float]]:
+class _Capture:
+    """What the loop's ticks hand to the libraries, kept to be replayed (``replay_floor``): per
+    tick, the own-state payload decoded, every protobuf message serialized (copies: the loop
+    refills its own), every MAVLink message framed, every datagram written, every zenoh put and
+    every MCAP ``write_many``."""
+
+    def __init__(self, proc) -> None:
+        import autopilot.mavlink_send as mavlink_send
+
+        self.ticks: list[dict] = []
+        self._on = False
+        self._mavlink_send, self._pack = mavlink_send, mavlink_send.pack
+        mavlink_send.pack = self._packing
+        for conn in proc.link.conns:
+            conn.write = self._writing(conn, conn.write)
+        z = proc.zenoh
+        self.cmd_put, self.status_put, self.viz_put = z._cmd_pub.put, z._status_pub.put, z.publish_viz
+        z.publish_cmd = lambda payload: self._op("put", (self.cmd_put, payload))
+        z.publish_status = lambda payload: self._op("put", (self.status_put, payload))
+        proc.viewer.publish = lambda *args: self._op("viz", args)
+        write_many = proc.rec.write_many
+        proc.rec.write_many = lambda items, sim, wall: (self._op("mcap", (items, sim, wall)), write_many(items, sim, wall))
+
+    def start(self, own_payload: bytes) -> None:
+        self._on = True
+        self.ticks.append({"own": own_payload, "put": [], "viz": [], "mcap": [], "frames": [], "write": []})
+
+    def stop(self) -> None:
+        self._on = False
+
+    def close(self) -> None:
+        self._mavlink_send.pack = self._pack
+
+    def _op(self, kind: str, args) -> None:
+        if not self._on:
+            return
+        if kind == "mcap":  # the messages as the recorder got them, copied: the loop refills its own
+            items, sim, wall = args
+            args = ([(topic, _copy(msg), data) for topic, msg, data in items], sim, wall)
+        self.ticks[-1][kind].append(args)
+        if kind == "put":
+            args[0](args[1])
+        elif kind == "viz":
+            self.viz_put(*args)
+
+    def _packing(self, msg, link):
+        if self._on:
+            self.ticks[-1]["frames"].append((msg, link))
+        return self._pack(msg, link)
+
+    def _writing(self, conn, write):
+        def captured(buf):
+            if self._on:
+                self.ticks[-1]["write"].append((write, bytes(buf)))
+            return write(buf)
+        return captured
+
+
+def _copy(msg):
+    out = type(msg)()
+    out.CopyFrom(msg)
+    return out
+
+
+def replay_floor(cap: _Capture, log_dir: Path) -> list[float]:
+    """Per tick, us: the same library work with none of the loop's logic (the floor of the tick
+    beyond the law): the own state decoded, each recorded message serialized (those the loop
+    sends too once, as it does), each MAVLink message framed (mavlink_frame.pack), each datagram
+    written to its endpoint, each zenoh put, each write_many into a fresh MCAP of our recorder."""
+    from autopilot.msgs import VesselState
+    from autopilot.recorder import McapRecorder
+
+    out = []
+    rec = McapRecorder(log_dir / "floor.mcap")
+    try:
+        for tick in cap.ticks:
+            t0 = time.perf_counter_ns()
+            VesselState.FromString(tick["own"])
+            for items, sim, wall in tick["mcap"]:
+                rec.write_many([(topic, msg, msg.SerializeToString() if data is not None else None)
+                                for topic, msg, data in items], sim, wall)
+            for put, payload in tick["put"]:
+                put(payload)
+            for args in tick["viz"]:
+                cap.viz_put(*args)
+            for msg, link in tick["frames"]:
+                cap._pack(msg, link)
+            for write, buf in tick["write"]:
+                write(buf)
+            out.append((time.perf_counter_ns() - t0) / 1e3)
+    finally:
+        rec.close()
+    return out
+
+
+def measure(ticks: int, pace_s: float = 0.0, floor: bool = False, log_dir: Path | None = None) -> dict[str, list[float]]:
     """Per-tick samples in us: overhead, control, leader_rx, wall and _cpu (the first 10 %
-    dropped: warm-up)."""
+    dropped: warm-up); with ``floor``, also ``floor``: the same ticks' library work replayed
+    without the loop (replay_floor). ``log_dir``: keep the MCAPs there (else a temporary folder)."""
     from pymavlink.dialects.v20 import common as mavlink
 
     from autopilot.config import load
@@ -91,7 +187,8 @@ def measure(ticks: int, pace_s: float = 0.0) -> dict[str, list[float]]:
 
     dt = 0.02
     out = {k + c: [] for k in ("overhead", "control", "leader_rx") for c in ("", "_cpu")}
-    with tempfile.TemporaryDirectory() as d:
+    with tempfile.TemporaryDirectory() as tmp:
+        d = log_dir or tmp
         zport = free_port()
         peer = open_session([f"tcp/127.0.0.1:{zport}"])
         cfg_path = write_vessel_config(Path(d) / "v2.toml", 2, "follower",
@@ -103,6 +200,7 @@ def measure(ticks: int, pace_s: float = 0.0) -> dict[str, list[float]]:
         rx.robust_parsing = True
         frames = [_leader_frames(k, dt) for k in range(ticks)]
         payloads = [_own_payload(k, dt) for k in range(ticks)]
+        cap = _Capture(proc) if floor else None
         try:
             for k in range(ticks):
                 t0, c0 = time.perf_counter_ns(), time.thread_time_ns()
@@ -113,9 +211,13 @@ def measure(ticks: int, pace_s: float = 0.0) -> dict[str, list[float]]:
                 if pace_s > 0.0:
                     time.sleep(pace_s)
                     t1, c1 = time.perf_counter_ns(), time.thread_time_ns()
+                if cap is not None and k >= ticks // 10:
+                    cap.start(payloads[k])
                 proc.own_input.on_payload(payloads[k])
                 proc._tick(Tick(2 * k, int(round(k * dt * 1e9)), 0))
                 t2, c2 = time.perf_counter_ns(), time.thread_time_ns()
+                if cap is not None:
+                    cap.stop()
                 if k >= ticks // 10:
                     for name, value in (("leader_rx", t1 - t0), ("leader_rx_cpu", c1 - c0),
                                         ("overhead", t2 - t1 - timed.last_ns), ("overhead_cpu", c2 - c1 - timed.last_cpu_ns),
@@ -123,7 +225,11 @@ def measure(ticks: int, pace_s: float = 0.0) -> dict[str, list[float]]:
                         out[name].append(value / 1e3)
             assert proc.rec.messages >= 4 * (ticks - 1), "every tick recorded (status, cmd, state_in, target)"
             assert proc.vehicle.armed, "the follower armed and flew"
+            if cap is not None:
+                out["floor"] = replay_floor(cap, Path(d))
         finally:
+            if cap is not None:
+                cap.close()
             proc.close()
             peer.close()
     return out

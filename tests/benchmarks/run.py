@@ -6,8 +6,10 @@ Prints a Markdown table (median, p99 and max over the samples of each figure, an
 each baseline) and writes the same as JSON. Benchmarks (``--only``; all by default):
 
   controller  us per FormationController.update, paper and practical presets | a no-op call
-  loop        us per autopilot tick beyond the control law (bench_loop_tick.py) | the law itself;
-              the same ticks paced 20 ms apart, as the loop runs them (cold caches: 3-4x dearer here)
+  loop        us per autopilot tick beyond the control law (bench_loop_tick.py) | the law itself, and
+              the same ticks' library calls (decode, serialize, frame, send, put, record) replayed
+              without the loop's logic (the floor); the same ticks paced 20 ms apart, as the loop
+              runs them (cold caches: 3-4x dearer here)
   plant       us per vessel per plant step, N vessels | a per-vessel loop of the same step; us per
               vessel for the messages a physics tick records (plant_messages.py) | that step
   publish     states/s the plant's publication sustains over zenoh | N = 1
@@ -98,13 +100,14 @@ def bench_controller(a) -> list[Figure]:
 def bench_loop(a) -> list[Figure]:
     from bench_loop_tick import measure
 
-    s = measure(1000 if a.quick else 10000)
+    s = measure(1000 if a.quick else 10000, floor=True)
     out = []
     for clock in ("", "_cpu"):
         what = " (thread CPU)" if clock else ""
         x = Stats.of("", s["overhead" + clock])
+        floor = [] if clock else [("its library calls replayed without the loop (floor)", s["floor"])]
         out += [figure(f"autopilot tick beyond the law{what}", "us", s["overhead" + clock],
-                       [("control law", s["control" + clock])], "p50 <= 60 us, p99 <= 200 us",
+                       [("control law", s["control" + clock]), *floor], "p50 <= 60 us, p99 <= 200 us",
                        x.median <= 60.0 and x.p99 <= 200.0),
                 figure(f"leader MAVLink rx per tick{what}", "us", s["leader_rx" + clock])]
     # The same ticks 20 ms apart, as the 50 Hz loop runs them: what a vessel takes from the CPU
