@@ -20,8 +20,12 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: shared test helpers
 from plantproc import free_port  # noqa: E402
+from sitl_plant.physics.environment.waves import _BLOCK_ROWS
+from sitl_plant.physics.hull import hull_rhs, rk4_step
 from sitl_plant.process.core import PlantCore, PlantSettings
 from sitl_plant.scenario import build, load_document
 
@@ -127,6 +131,36 @@ def bench_sea_pace(n: int, load_rate_hz: float, sim_s: float, repeats: int = 3) 
         wall.append(steps * core.h_s / (time.perf_counter() - t0))
         cpu.append(steps * core.h_s / max(time.process_time() - c0, 1e-9))
     return wall, cpu
+
+
+def sea_floor_pace(n: int, load_rate_hz: float, repeats: int = 3) -> list[float]:
+    """Sim s per wall s that numpy cannot beat for bench_sea_pace's fleet: per physics step, the
+    bare RK4 of eq. (1) with no loads (hull_rhs four times), plus per load knot (1 / load_rate_hz)
+    only the sin and cos of the wave phases of every (vessel, component) pair in float32, in the
+    kernel's blocks (physics/environment/waves.py: its cheapest form), and nothing else of the
+    loads. One sample per repeat."""
+    scn = make_sea_scenario(n, load_rate_hz)
+    core = PlantCore(scn, PlantSettings.from_scenario(scn))
+    waves = next(m.model for m in core.loads.models if type(getattr(m, "model", None)).__name__ == "IrregularWaves")
+    phases = np.random.default_rng(0).uniform(-np.pi, np.pi, (n, waves.amp_m.size)).astype(np.float32)
+
+    def sincos():
+        for i in range(0, n, _BLOCK_ROWS):
+            np.sin(phases[i:i + _BLOCK_ROWS]), np.cos(phases[i:i + _BLOCK_ROWS])
+
+    x, tau, w, hull, h = core.x, core.tau, np.zeros((n, 3)), scn.hull, core.h_s
+    steps_per_knot = 1.0 / (load_rate_hz * h)
+    out = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(20):
+            rk4_step(lambda tt, xs: hull_rhs(xs, tau, w, hull), 0.0, x, h)
+        t1 = time.perf_counter()
+        for _ in range(3):
+            sincos()
+        t2 = time.perf_counter()
+        out.append(h / ((t1 - t0) / 20 + (t2 - t1) / 3 / steps_per_knot))
+    return out
 
 
 _COUNTER = """

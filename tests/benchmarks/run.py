@@ -15,7 +15,8 @@ each baseline) and writes the same as JSON. Benchmarks (``--only``; all by defau
   publish     states/s the plant's publication sustains over zenoh | N = 1
   sea         1000 hulls, every load on (waves, gusty wind, current): PlantCore pace, and the plant
               process's 10 Hz states received by a zenoh subscriber | the same with the loads
-              evaluated at every RK4 stage (load_rate_hz = 0); 100 hulls in --quick
+              evaluated at every RK4 stage (load_rate_hz = 0); the numpy floor (the bare RK4 of
+              eq. (1), and the sin and cos of every wave phase at the load rate); 100 hulls in --quick
   lockstep    lockstep swarm of real processes, 2 followers: pace (sim s per wall s) and start-up |
               bare zenoh ping-pong (floor), in-process simulator (ceiling), one process's imports
   lockstep20  the same with 20 followers, one process each and --host-many 10 (not in --quick)
@@ -147,14 +148,16 @@ def bench_publish(a) -> list[Figure]:
 
 
 def bench_sea(a) -> list[Figure]:
-    from bench_plant import bench_process_publish, bench_sea_pace
+    from bench_plant import bench_process_publish, bench_sea_pace, sea_floor_pace
 
     from sitl_plant.physics.environment import DEFAULT_LOAD_RATE_HZ as rate
 
     n = 100 if a.quick else 1000
     wall, cpu = bench_sea_pace(n, rate, 1.0 if a.quick else 2.0, 3)
     base_wall, base_cpu = bench_sea_pace(n, 0.0, 0.05, 3)  # today's every-step path: ~1 s a step at N = 1000
-    out = [figure(f"plant pace, {n} hulls, every load on", "x real time", wall, [("every-step loads", base_wall)],
+    floor = sea_floor_pace(n, rate)
+    out = [figure(f"plant pace, {n} hulls, every load on", "x real time", wall,
+                  [("every-step loads", base_wall), ("numpy floor: bare RK4 + the wave phases' sin, cos", floor)],
                   ">= 20x", min(wall) >= 20.0),
            figure(f"plant pace, {n} hulls, every load on (CPU time)", "x real time", cpu,
                   [("every-step loads", base_cpu)])]
