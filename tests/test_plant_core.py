@@ -70,6 +70,21 @@ def test_steps_match_open_loop_prediction_exactly():
     np.testing.assert_array_equal(c.x, pred[-1])
 
 
+def test_steps_in_a_sea_match_open_loop_prediction_exactly():
+    """Every load on (waves and gusts at their own rate, current, the paper's disturbance): the
+    plant's step takes its first stage's loads from the ones it evaluated for its record, and
+    still gives the bits of the open-loop prediction that evaluates them at every stage."""
+    scn = resolve("sea-state", None, [])
+    c = PlantCore(scn, PlantSettings.from_scenario(scn))
+    taus = {f.vessel_id: (4e4 + 1e4 * i, (-1) ** i * 6e5) for i, f in enumerate(scn.followers)}
+    c.tau[:] = [taus[f.vessel_id] for f in scn.followers]
+    for _ in range(250):  # 2.5 s: knots of the 10 Hz load rate 25 times
+        c.step()
+    pred = predict_open_loop(c.scn, taus, 250)
+    assert np.any(c.w != 0.0) and c.scn.loads().models  # the sea is really on
+    np.testing.assert_array_equal(c.x, pred[-1])
+
+
 def test_state_messages_carry_geodesy_and_kinematic_leader():
     c = core()
     msgs = c.state_messages()

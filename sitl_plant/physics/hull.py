@@ -91,9 +91,12 @@ def _hull_rhs_floats(x: np.ndarray, tau: np.ndarray, w: np.ndarray, coeffs: tupl
                      for (_, _, psi, u, v, r), (tu, tr), (du, dv, dr) in zip(x.tolist(), tau.tolist(), w.tolist())])
 
 
-def rk4_step(f: Callable[[float, np.ndarray], np.ndarray], t: float, x: np.ndarray, h: float) -> np.ndarray:
-    """Classic fixed-step RK4 for dx/dt = f(t, x)."""
-    k1 = f(t, x)
+def rk4_step(f: Callable[[float, np.ndarray], np.ndarray], t: float, x: np.ndarray, h: float,
+             k1: np.ndarray | None = None) -> np.ndarray:
+    """Classic fixed-step RK4 for dx/dt = f(t, x); ``k1``: f(t, x), when the caller has it (e.g. eq.
+    (1) with the loads of this very state, already evaluated for its record)."""
+    if k1 is None:
+        k1 = f(t, x)
     k2 = f(t + 0.5 * h, x + 0.5 * h * k1)
     k3 = f(t + 0.5 * h, x + 0.5 * h * k2)
     k4 = f(t + h, x + h * k3)

@@ -175,7 +175,11 @@ class PlantCore:
         t = self.t_s
         loads, hull = self.loads, self.scn.hull
         tau = self.thrusters.step(self.tau)  # through the thrusters' lag and slew (identity when off)
-        self.x = rk4_step(lambda tt, xs: hull_rhs(xs, tau, loads(tt, xs), hull), t, self.x, self.h_s)
+        # the first stage's loads are self.w, loads(t, x) of this state, evaluated for the record:
+        # the same call again would give the same loads (sampling.py: a call at a time already
+        # handed in only interpolates), so it is not made
+        self.x = rk4_step(lambda tt, xs: hull_rhs(xs, tau, loads(tt, xs), hull), t, self.x, self.h_s,
+                          k1=hull_rhs(self.x, tau, self.w, hull))
         self.tick += 1
         self.sensor.record(self.x)
         self.w = self.loads(self.t_s, self.x)

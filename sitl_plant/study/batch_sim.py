@@ -129,7 +129,7 @@ class _BatchRun:
         t = k * period
         lead = scn.leader_path.state(t)
         w = self.loads(t, self.x)
-        self._check_divergence(k, t)
+        intact = self._check_divergence(k, t)  # False: lanes were zeroed, w is not their loads
         meas = self.x if self.sensor is None else self.sensor.measure(t)
         own = meas if self.nav is None else self.nav.update(period, meas)
         leader, active = (lead, None) if self.feeds is None else self.feeds.leader_at(t, lead)
@@ -139,26 +139,30 @@ class _BatchRun:
             self.meas_rec[k] = meas
         self.tau_rec[k], self.w_rec[k], self.st_rec[k] = tau, w, status[self._cols]
         if k < self.ticks - 1:
-            self._integrate(t, tau)
+            self._integrate(t, tau, w if intact else None)
 
-    def _check_divergence(self, k: int, t: float) -> None:
-        """simulator.py's divergence check per run; the fast path over every lane at once."""
+    def _check_divergence(self, k: int, t: float) -> bool:
+        """simulator.py's divergence check per run; the fast path over every lane at once. False
+        when a run diverged (its lanes are zeroed)."""
         a = np.abs(self.x)
         ok = (np.maximum(a[:, 3], a[:, 4]) <= self.bounds[:, 0]) & (a[:, 5] <= self.bounds[:, 1]) \
             & (np.maximum(a[:, 0], a[:, 1]) <= self.bounds[:, 2])
         if ok.all():
-            return
+            return True
         for r in np.unique(np.nonzero(~ok)[0] // self.n):
             sl = slice(r * self.n, (r + 1) * self.n)
             if self.failure[r] is None:
                 self.failure[r], self.k_end[r] = (divergence(self.x[sl], self.scns[r].verdict), t), k
             self.x[sl] = 0.0  # out of the study from here on; keeps its lanes off the slow path
+        return False
 
-    def _integrate(self, t: float, tau: np.ndarray) -> None:
+    def _integrate(self, t: float, tau: np.ndarray, w: np.ndarray | None) -> None:
+        """w: loads(t, x) of this state, the first stage's (simulator.py), or None to evaluate them."""
         h, loads, hull = self.scn.physics_step_s, self.loads, self.scn.hull
         for j in range(self.scn.physics_per_tick):
             applied = self.thrusters.step(tau)
-            self.x = rk4_step(lambda tt, xs: hull_rhs(xs, applied, loads(tt, xs), hull), t + j * h, self.x, h)
+            self.x = rk4_step(lambda tt, xs: hull_rhs(xs, applied, loads(tt, xs), hull), t + j * h, self.x, h,
+                              k1=hull_rhs(self.x, applied, w, hull) if j == 0 and w is not None else None)
             if self.sensor is not None:
                 self.sensor.record(self.x)
 

@@ -134,14 +134,17 @@ class _Run:
         self.t_rec[k], self.lead_rec[k], self.x_rec[k], self.meas_rec[k] = t, lead, self.x, meas
         self.tau_rec[k], self.w_rec[k] = self.tau, w
         if k < self.ticks - 1:
-            self._integrate(t)
+            self._integrate(t, w)
         return True
 
-    def _integrate(self, t: float) -> None:
+    def _integrate(self, t: float, w: np.ndarray) -> None:
+        """The physics steps to the next control tick; w = loads(t, x) of this state (the first
+        stage's loads: not evaluated twice, as the plant's core.step)."""
         h, loads, hull = self.scn.physics_step_s, self.loads, self.scn.hull
         for j in range(self.scn.physics_per_tick):
             applied = self.thrusters.step(self.tau)
-            self.x = rk4_step(lambda tt, xs: hull_rhs(xs, applied, loads(tt, xs), hull), t + j * h, self.x, h)
+            self.x = rk4_step(lambda tt, xs: hull_rhs(xs, applied, loads(tt, xs), hull), t + j * h, self.x, h,
+                              k1=hull_rhs(self.x, applied, w, hull) if j == 0 else None)
             self.sensor.record(self.x)
 
     def result(self) -> SimResult:
