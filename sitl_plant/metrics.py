@@ -16,7 +16,7 @@ import numpy as np
 
 from autopilot.control.batch_math import wrap_pi as wrap_pi_array
 
-from sitl_plant.verdict import implausible, steadiness, verdict
+from sitl_plant.verdict import implausible, steadiness, unsteady_reason, verdict
 
 SETTLE_DIST_M = 0.5
 SETTLE_ANGLE_RAD = 0.05
@@ -100,6 +100,10 @@ def run_metrics(res, scn, controller_label: str) -> dict:
         }
     out["verdict"] = verdict(not res.stable, scn.duration_s, steady, b)
     out["implausible"] = flags
+    # per follower that was not steady, the [verdict] bound it failed, with the numbers (the
+    # vessels' own metrics stay numbers)
+    out["unsteady"] = {str(fs.vessel_id): why for fs, st in zip(scn.followers, steady)
+                       if res.stable and (why := unsteady_reason(st, b))}
     return out
 
 

@@ -49,6 +49,27 @@ def test_unstable_run_exits_3(tmp_path):
     assert m["stable"] is False and m["failure_time_s"] > 0
 
 
+def test_a_run_that_does_not_settle_says_which_bound_and_by_how_much(tmp_path):
+    """A settle bound tighter than the run's last-window error: verdict "bounded", and each
+    follower's line (stderr) and metrics give the peak |l - l_d| over the window, which must be
+    the one in the run's own time series."""
+    p = subprocess.run([cli("usv-sim"), "run", "paper-line", "--set", "verdict.settle_dist_m=0.001",
+                        "--out", str(tmp_path), "--no-figures"], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    assert m["verdict"] == "bounded"
+    z = np.load(tmp_path / "timeseries.npz")
+    scn = json.loads((tmp_path / "scenario.json").read_text())
+    window_s = scn["verdict"]["window_s"]
+    window = z["t_s"] >= z["t_s"][-1] - window_s
+    for i, f in enumerate(scn["followers"]):
+        peak = float(np.max(np.abs(z["status_dist_m"][window, i] - f["dist_m"])))
+        assert peak > 0.001
+        reason = f"|l - l_d| reached {peak:.3f} m in the last {window_s:g} s (settle_dist_m = 0.001 m)"
+        assert m["unsteady"][str(f["id"])] == reason
+        assert f"follower {f['id']} not converged: {reason}" in p.stderr
+
+
 def test_reproduce_quick_writes_report(tmp_path):
     p = subprocess.run([cli("usv-sim"), "reproduce", "--quick", "--out", str(tmp_path)],
                        capture_output=True, text=True, timeout=900)

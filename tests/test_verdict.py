@@ -94,3 +94,10 @@ def test_printed_law_on_the_circle_is_bounded_not_converged():
     m = run_metrics(simulate(scn), scn, "paper")
     assert m["stable"] and m["verdict"] == BOUNDED, m
     assert max(abs(v["trend_distance_m"]) for v in m["vessels"].values()) > scn.verdict.drift_dist_m
+    # and it says so: the bound each follower failed, in its metrics and in REPORT.md's line
+    from sitl_plant.study.report import _verdict
+
+    why = m["unsteady"]
+    assert why and all(f"(drift_dist_m = {scn.verdict.drift_dist_m:g} m)" in r or "settle_dist_m" in r
+                       for r in why.values())
+    assert _verdict(m).startswith(f"{BOUNDED} (") and all(f"{vid}: {r}" in _verdict(m) for vid, r in list(why.items())[:2])

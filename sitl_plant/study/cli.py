@@ -52,6 +52,8 @@ def cmd_run(args) -> int:
         sys.stderr.write("\n")
     summary = {k: v for k, v in metrics.items() if k not in ("overrides", "tag")}
     print(json.dumps(summary, indent=2))
+    for vid, reason in sorted(metrics.get("unsteady", {}).items()):
+        print(f"follower {vid} not converged: {reason}", file=sys.stderr)
     print(f"wrote {args.out}/metrics.json, timeseries.npz, scenario.json"
           + ("" if args.no_figures else ", trajectories/errors/velocities/forces (.png .svg .pdf)"), file=sys.stderr)
     return 0 if metrics["stable"] else 3

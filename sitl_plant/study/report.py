@@ -6,7 +6,7 @@ import datetime as _dt
 from pathlib import Path
 
 from sitl_plant.scenario import resolve
-from sitl_plant.verdict import CONVERGED, DIVERGED
+from sitl_plant.verdict import BOUNDED, CONVERGED, DIVERGED
 
 from .plan import CONTROLLERS, PERTURB_M, QUICK_DURATION_S, SCENARIOS
 
@@ -39,6 +39,9 @@ def _verdict(m: dict) -> str:
     """The verdict word, where it failed, and the implausible flag with its reasons."""
     v = m.get("verdict", "?")
     text = f"**{DIVERGED}** at {m.get('failure_time_s', 0):.2f} s ({m.get('failure')})" if v == DIVERGED else v
+    if v == BOUNDED:  # which follower failed which bound (metrics.py, verdict.py unsteady_reason)
+        why = [f"{vid}: {reason}" for vid, reason in sorted(m.get("unsteady", {}).items())]
+        text += f" ({'; '.join(why[:2])}{'; …' if len(why) > 2 else ''})" if why else ""
     flags = m.get("implausible") or []
     if flags:
         shown = "; ".join(flags[:2]) + ("; …" if len(flags) > 2 else "")
