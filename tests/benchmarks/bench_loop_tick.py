@@ -177,7 +177,8 @@ def replay_floor(cap: _Capture, log_dir: Path) -> list[float]:
 def measure(ticks: int, pace_s: float = 0.0, floor: bool = False, log_dir: Path | None = None) -> dict[str, list[float]]:
     """Per-tick samples in us: overhead, control, leader_rx, wall and _cpu (the first 10 %
     dropped: warm-up); with ``floor``, also ``floor``: the same ticks' library work replayed
-    without the loop (replay_floor). ``log_dir``: keep the MCAPs there (else a temporary folder)."""
+    without the loop (replay_floor; the capture costs the ticks some µs, so measure them apart).
+    ``log_dir``: keep the MCAPs there (else a temporary folder)."""
     from pymavlink.dialects.v20 import common as mavlink
 
     from autopilot.config import load

@@ -101,14 +101,15 @@ def bench_controller(a) -> list[Figure]:
 def bench_loop(a) -> list[Figure]:
     from bench_loop_tick import measure
 
-    s = measure(1000 if a.quick else 10000, floor=True)
+    s = measure(1000 if a.quick else 10000)
+    floor = measure(1000 if a.quick else 5000, floor=True)["floor"]  # apart: capturing costs the tick
     out = []
     for clock in ("", "_cpu"):
         what = " (thread CPU)" if clock else ""
         x = Stats.of("", s["overhead" + clock])
-        floor = [] if clock else [("its library calls replayed without the loop (floor)", s["floor"])]
+        replayed = [] if clock else [("its library calls replayed without the loop (floor)", floor)]
         out += [figure(f"autopilot tick beyond the law{what}", "us", s["overhead" + clock],
-                       [("control law", s["control" + clock]), *floor], "p50 <= 60 us, p99 <= 200 us",
+                       [("control law", s["control" + clock]), *replayed], "p50 <= 60 us, p99 <= 200 us",
                        x.median <= 60.0 and x.p99 <= 200.0),
                 figure(f"leader MAVLink rx per tick{what}", "us", s["leader_rx" + clock])]
     # The same ticks 20 ms apart, as the 50 Hz loop runs them: what a vessel takes from the CPU
