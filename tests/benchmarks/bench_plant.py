@@ -134,11 +134,11 @@ def bench_sea_pace(n: int, load_rate_hz: float, sim_s: float, repeats: int = 3) 
 
 
 def sea_floor_pace(n: int, load_rate_hz: float, repeats: int = 3) -> list[float]:
-    """Sim s per wall s that numpy cannot beat for bench_sea_pace's fleet: per physics step, the
-    bare RK4 of eq. (1) with no loads (hull_rhs four times), plus per load knot (1 / load_rate_hz)
-    only the sin and cos of the wave phases of every (vessel, component) pair in float32, in the
-    kernel's blocks (physics/environment/waves.py: its cheapest form), and nothing else of the
-    loads. One sample per repeat."""
+    """A floor, in sim s per wall s, for bench_sea_pace's fleet with numpy and this wave model (its
+    components, its 10 Hz knots): per physics step the bare RK4 of eq. (1) with no loads
+    (hull_rhs four times), plus per load knot (1 / load_rate_hz) only the float32 sin and cos of
+    the wave phase of every (vessel, component) pair, in the kernel's blocks
+    (physics/environment/waves.py), and nothing else of the loads. One sample per repeat."""
     scn = make_sea_scenario(n, load_rate_hz)
     core = PlantCore(scn, PlantSettings.from_scenario(scn))
     waves = next(m.model for m in core.loads.models if type(getattr(m, "model", None)).__name__ == "IrregularWaves")
