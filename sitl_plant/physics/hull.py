@@ -93,11 +93,21 @@ def _hull_rhs_floats(x: np.ndarray, tau: np.ndarray, w: np.ndarray, coeffs: tupl
 
 def rk4_step(f: Callable[[float, np.ndarray], np.ndarray], t: float, x: np.ndarray, h: float,
              k1: np.ndarray | None = None) -> np.ndarray:
-    """Classic fixed-step RK4 for dx/dt = f(t, x); ``k1``: f(t, x), when the caller has it (e.g. eq.
-    (1) with the loads of this very state, already evaluated for its record)."""
+    """Classic fixed-step RK4 for dx/dt = f(t, x); ``k1``: f(t, x), when the caller has it."""
     if k1 is None:
         k1 = f(t, x)
     k2 = f(t + 0.5 * h, x + 0.5 * h * k1)
     k3 = f(t + 0.5 * h, x + 0.5 * h * k2)
     k4 = f(t + h, x + h * k3)
     return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def hull_step(x: np.ndarray, tau: np.ndarray, loads: Callable[[float, np.ndarray], np.ndarray], p: HullParams,
+              t: float, h: float, w0: np.ndarray | None = None) -> np.ndarray:
+    """One RK4 step of eq. (1) under the held tau and the loads ``loads(t, x)``; ``w0``: loads(t, x)
+    of this very state when the caller already evaluated them (the plant's record, the
+    controller's tick), so the first stage does not call the loads again: the same call would
+    give the same loads (environment/sampling.py: a call at a time already handed in only
+    interpolates)."""
+    return rk4_step(lambda tt, xs: hull_rhs(xs, tau, loads(tt, xs), p), t, x, h,
+                    k1=None if w0 is None else hull_rhs(x, tau, w0, p))

@@ -23,7 +23,7 @@ from autopilot.geodesy import GeoOrigin
 from autopilot.msgs import SCHEMA_VERSION, ActuatorCommand, CommandMode, EnvironmentLoads, VesselState
 
 from sitl_plant.physics.actuators import Thrusters
-from sitl_plant.physics.hull import hull_rhs, rk4_step
+from sitl_plant.physics.hull import hull_step
 from sitl_plant.physics.sensing import OwnStateSensor
 from sitl_plant.process.plant_messages import PlantMessages, fill_states
 from sitl_plant.scenario import Scenario
@@ -172,14 +172,9 @@ class PlantCore:
     def step(self) -> None:
         """One RK4 step of every hull with the held commands; loads evaluated inside RK4 (waves and
         wind at their own rate, linear between knots: physics/environment/sampling.py)."""
-        t = self.t_s
-        loads, hull = self.loads, self.scn.hull
         tau = self.thrusters.step(self.tau)  # through the thrusters' lag and slew (identity when off)
-        # the first stage's loads are self.w, loads(t, x) of this state, evaluated for the record:
-        # the same call again would give the same loads (sampling.py: a call at a time already
-        # handed in only interpolates), so it is not made
-        self.x = rk4_step(lambda tt, xs: hull_rhs(xs, tau, loads(tt, xs), hull), t, self.x, self.h_s,
-                          k1=hull_rhs(self.x, tau, self.w, hull))
+        # the first stage's loads: self.w, this state's, evaluated for the record
+        self.x = hull_step(self.x, tau, self.loads, self.scn.hull, self.t_s, self.h_s, w0=self.w)
         self.tick += 1
         self.sensor.record(self.x)
         self.w = self.loads(self.t_s, self.x)

@@ -35,7 +35,7 @@ from autopilot.navigation import BatchNavigator
 
 from sitl_plant.physics.actuators import Thrusters
 from sitl_plant.physics.environment import build_loads
-from sitl_plant.physics.hull import hull_rhs, rk4_step
+from sitl_plant.physics.hull import hull_step
 from sitl_plant.physics.sensing import BatchOwnStateSensor
 from sitl_plant.scenario import Scenario
 from sitl_plant.verdict import divergence
@@ -158,11 +158,10 @@ class _BatchRun:
 
     def _integrate(self, t: float, tau: np.ndarray, w: np.ndarray | None) -> None:
         """w: loads(t, x) of this state, the first stage's (simulator.py), or None to evaluate them."""
-        h, loads, hull = self.scn.physics_step_s, self.loads, self.scn.hull
+        h = self.scn.physics_step_s
         for j in range(self.scn.physics_per_tick):
             applied = self.thrusters.step(tau)
-            self.x = rk4_step(lambda tt, xs: hull_rhs(xs, applied, loads(tt, xs), hull), t + j * h, self.x, h,
-                              k1=hull_rhs(self.x, applied, w, hull) if j == 0 and w is not None else None)
+            self.x = hull_step(self.x, applied, self.loads, self.scn.hull, t + j * h, h, w0=w if j == 0 else None)
             if self.sensor is not None:
                 self.sensor.record(self.x)
 

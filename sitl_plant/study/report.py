@@ -35,17 +35,21 @@ def _n(x, fmt="{:.3g}") -> str:
     return str(x)
 
 
+def _first_two(reasons: list[str]) -> str:
+    return "; ".join(reasons[:2]) + ("; …" if len(reasons) > 2 else "")
+
+
 def _verdict(m: dict) -> str:
-    """The verdict word, where it failed, and the implausible flag with its reasons."""
+    """The verdict word, where it failed (or, bounded, which follower failed which bound:
+    metrics.py ``unsteady``), and the implausible flag with its reasons."""
     v = m.get("verdict", "?")
     text = f"**{DIVERGED}** at {m.get('failure_time_s', 0):.2f} s ({m.get('failure')})" if v == DIVERGED else v
-    if v == BOUNDED:  # which follower failed which bound (metrics.py, verdict.py unsteady_reason)
-        why = [f"{vid}: {reason}" for vid, reason in sorted(m.get("unsteady", {}).items())]
-        text += f" ({'; '.join(why[:2])}{'; …' if len(why) > 2 else ''})" if why else ""
+    why = [f"{vid}: {reason}" for vid, reason in sorted(m.get("unsteady", {}).items())]
+    if v == BOUNDED and why:
+        text += f" ({_first_two(why)})"
     flags = m.get("implausible") or []
     if flags:
-        shown = "; ".join(flags[:2]) + ("; …" if len(flags) > 2 else "")
-        text += f" · *implausible* ({shown})"
+        text += f" · *implausible* ({_first_two(flags)})"
     return text
 
 

@@ -2,7 +2,7 @@
 control rate with the command held between ticks (zero-order hold).
 
 These are the same objects the processes will run: ``FormationController`` per follower,
-``hull_rhs`` + ``rk4_step`` for all hulls at once, the scenario's loads and leader path.
+``hull_step`` (eq. (1), RK4) for all hulls at once, the scenario's loads and leader path.
 
 Time line of one control tick k (t_k = k T):
   1. every controller reads its own state as measured at t_k (physics/sensing.py: the true state
@@ -29,7 +29,7 @@ from autopilot.geodesy import GeoOrigin
 from autopilot.navigation import Navigator
 
 from sitl_plant.physics.actuators import Thrusters
-from sitl_plant.physics.hull import hull_rhs, rk4_step
+from sitl_plant.physics.hull import hull_step
 from sitl_plant.physics.sensing import OwnStateSensor
 from sitl_plant.scenario import Scenario
 from sitl_plant.verdict import divergence
@@ -140,11 +140,10 @@ class _Run:
     def _integrate(self, t: float, w: np.ndarray) -> None:
         """The physics steps to the next control tick; w = loads(t, x) of this state (the first
         stage's loads: not evaluated twice, as the plant's core.step)."""
-        h, loads, hull = self.scn.physics_step_s, self.loads, self.scn.hull
+        h = self.scn.physics_step_s
         for j in range(self.scn.physics_per_tick):
             applied = self.thrusters.step(self.tau)
-            self.x = rk4_step(lambda tt, xs: hull_rhs(xs, applied, loads(tt, xs), hull), t + j * h, self.x, h,
-                              k1=hull_rhs(self.x, applied, w, hull) if j == 0 else None)
+            self.x = hull_step(self.x, applied, self.loads, self.scn.hull, t + j * h, h, w0=w if j == 0 else None)
             self.sensor.record(self.x)
 
     def result(self) -> SimResult:
@@ -172,6 +171,6 @@ def predict_open_loop(scn: Scenario, tau_by_id: dict[int, tuple[float, float]], 
     out = np.empty((ticks + 1,) + x.shape)
     out[0] = x
     for k in range(ticks):
-        x = rk4_step(lambda t, xs: hull_rhs(xs, tau, loads(t, xs), hull), k * h, x, h)
+        x = hull_step(x, tau, loads, hull, k * h, h)
         out[k + 1] = x
     return out

@@ -90,7 +90,7 @@ class _Capture:
 
         self.ticks: list[dict] = []
         self._on = False
-        self._mavlink_send, self._pack = mavlink_send, mavlink_send.pack
+        self._mavlink_send, self.pack = mavlink_send, mavlink_send.pack
         mavlink_send.pack = self._packing
         for conn in proc.link.conns:
             conn.write = self._writing(conn, conn.write)
@@ -110,7 +110,7 @@ class _Capture:
         self._on = False
 
     def close(self) -> None:
-        self._mavlink_send.pack = self._pack
+        self._mavlink_send.pack = self.pack
 
     def _op(self, kind: str, args) -> None:
         if not self._on:
@@ -127,7 +127,7 @@ class _Capture:
     def _packing(self, msg, link):
         if self._on:
             self.ticks[-1]["frames"].append((msg, link))
-        return self._pack(msg, link)
+        return self.pack(msg, link)
 
     def _writing(self, conn, write):
         def captured(buf):
@@ -165,7 +165,7 @@ def replay_floor(cap: _Capture, log_dir: Path) -> list[float]:
             for args in tick["viz"]:
                 cap.viz_put(*args)
             for msg, link in tick["frames"]:
-                cap._pack(msg, link)
+                cap.pack(msg, link)
             for write, buf in tick["write"]:
                 write(buf)
             out.append((time.perf_counter_ns() - t0) / 1e3)

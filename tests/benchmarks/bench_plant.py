@@ -24,7 +24,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: shared test helpers
 from plantproc import free_port  # noqa: E402
-from sitl_plant.physics.environment.waves import _BLOCK_ROWS
+from sitl_plant.physics.environment.waves import _BLOCK_ROWS, IrregularWaves
 from sitl_plant.physics.hull import hull_rhs, rk4_step
 from sitl_plant.process.core import PlantCore, PlantSettings
 from sitl_plant.scenario import build, load_document
@@ -141,7 +141,7 @@ def sea_floor_pace(n: int, load_rate_hz: float, repeats: int = 3) -> list[float]
     (physics/environment/waves.py), and nothing else of the loads. One sample per repeat."""
     scn = make_sea_scenario(n, load_rate_hz)
     core = PlantCore(scn, PlantSettings.from_scenario(scn))
-    waves = next(m.model for m in core.loads.models if type(getattr(m, "model", None)).__name__ == "IrregularWaves")
+    waves = next(m.model for m in core.loads.models if isinstance(getattr(m, "model", None), IrregularWaves))
     phases = np.random.default_rng(0).uniform(-np.pi, np.pi, (n, waves.amp_m.size)).astype(np.float32)
 
     def sincos():
